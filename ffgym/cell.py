@@ -1,0 +1,74 @@
+"""A robot cell: one task on one plant, with the nominal model a user has next to it.
+
+This is the object the CLI, the environments and the harness share: it builds (and caches) the
+reference, the plant and the nominal model, and executes feedforward signals.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+from ffgym.config import (ControllerConfig, Interface, RobotSpec, Scenario, get_scenario,
+                          load_robot)
+from ffgym.feedforward import fixed_controller
+from ffgym.nominal import NominalModel
+from ffgym.paths import Task, get_task
+from ffgym.plant import Plant
+from ffgym.record import FeedforwardSignals, Reference, RunRecord
+
+
+@lru_cache(maxsize=32)
+def _plant(robot: RobotSpec, scenario: Scenario, controller: ControllerConfig) -> Plant:
+    return Plant(robot, scenario, controller)
+
+
+@lru_cache(maxsize=32)
+def _nominal(robot: RobotSpec, scenario: Scenario) -> NominalModel:
+    return NominalModel.for_scenario(robot, scenario)
+
+
+@dataclass
+class RobotCell:
+    task: Task
+    scenario: Scenario
+    controller: ControllerConfig
+    robot: RobotSpec
+
+    @classmethod
+    def make(cls, task: Task | str, scenario: Scenario | str = "default",
+             interface: Interface | None = None, robot: RobotSpec | str = "ffr14",
+             **controller_overrides: object) -> "RobotCell":
+        t = get_task(task) if isinstance(task, str) else task
+        sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+        rb = load_robot(robot) if isinstance(robot, str) else robot
+        cfg = t.controller_config()
+        changes = dict(controller_overrides)
+        if interface is not None:
+            changes["interface"] = interface
+        if changes:
+            cfg = cfg.replace(**changes)
+        return cls(task=t, scenario=sc, controller=cfg, robot=rb)
+
+    @property
+    def interface(self) -> Interface:
+        return self.controller.interface
+
+    @property
+    def nominal(self) -> NominalModel:
+        return _nominal(self.robot, self.scenario)
+
+    @property
+    def plant(self) -> Plant:
+        return _plant(self.robot, self.scenario, self.controller)
+
+    @property
+    def reference(self) -> Reference:
+        return self.task.reference(self.nominal, self.controller)
+
+    def signals(self, mode: str) -> FeedforwardSignals:
+        return fixed_controller(mode, self.interface, self.reference, self.nominal)
+
+    def run(self, ff: FeedforwardSignals | str = "standard", seed: int = 0) -> RunRecord:
+        sig = self.signals(ff) if isinstance(ff, str) else ff
+        return self.plant.run(self.reference, sig, seed)

@@ -1,0 +1,380 @@
+"""Frozen configuration dataclasses: the one source of defaults in ffgym.
+
+Three kinds of configuration, kept apart on purpose:
+
+* :class:`RobotSpec` describes the robot as its datasheet and CAD say (URDF + drive train).
+* :class:`Scenario` names the gap between the true plant and what a user identified: which
+  effects the true plant has and how large they are. :func:`true_params` and
+  :func:`nominal_params` turn robot + scenario into two *different types*,
+  :class:`TrueParams` (what MuJoCo simulates) and :class:`NominalParams` (what Pinocchio
+  knows), so the gap is always a named config, never an accident.
+* :class:`ControllerConfig` is the industrial controller: interface, rates, servo tuning.
+
+Units are SI throughout (m, kg, s, rad, N m); joint-side unless a name says ``motor``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from dataclasses import dataclass
+from fractions import Fraction
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ffgym.errors import ConfigError
+
+ROBOTS_DIR = Path(__file__).resolve().parent / "robots"
+Interface = Literal["position", "velocity", "torque+velocity"]
+INTERFACES: tuple[Interface, ...] = ("position", "velocity", "torque+velocity")
+
+
+# --------------------------------------------------------------------------- robot
+
+
+@dataclass(frozen=True)
+class Payload:
+    mass: float = 0.0  # kg
+    com: tuple[float, float, float] = (0.0, 0.0, 0.0)  # m, in the flange link frame
+    inertia: tuple[float, float, float] = (0.0, 0.0, 0.0)  # kg m^2, principal, about the COM
+
+
+@dataclass(frozen=True)
+class DriveTrain:
+    """Per-axis drive data (tuples of length n_joints). See ``robots/ffr14/drives.toml``."""
+
+    gear: tuple[float, ...]
+    motor_inertia: tuple[float, ...]  # kg m^2, rotor + brake, motor side
+    motor_rated_torque: tuple[float, ...]  # N m, motor side, S1 continuous
+    joint_speed: tuple[float, ...]  # rad/s
+    coulomb: tuple[float, ...]  # N m
+    viscous: tuple[float, ...]  # N m s / rad
+    stribeck_ratio: tuple[float, ...]  # static / Coulomb friction
+    stribeck_velocity: tuple[float, ...]  # rad/s
+    encoder_bits: tuple[int, ...]
+    cogging: tuple[float, ...]  # ripple amplitude / rated motor torque
+    cogging_periods: tuple[int, ...]  # ripple periods per motor revolution
+    coupling: tuple[tuple[float, ...], ...]  # K: motor angle = gear * (K @ q)
+    peak_factor: float = 3.0  # peak / rated motor torque
+
+    @property
+    def n(self) -> int:
+        return len(self.gear)
+
+    def motor_matrix(self) -> np.ndarray:
+        """G with motor angles theta = G @ q (gear ratios times the coupling matrix)."""
+        return np.asarray(self.gear)[:, None] * np.asarray(self.coupling)
+
+    def peak_motor_torque(self) -> np.ndarray:
+        return self.peak_factor * np.asarray(self.motor_rated_torque)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    name: str
+    urdf: Path
+    tcp_frame: str
+    drives: DriveTrain
+    payload: Payload
+    home: tuple[float, ...]  # rad, a well-conditioned pose: servo tuning and IK seed
+    tool_rotation: tuple[tuple[float, ...], ...]  # default constant TCP orientation (world)
+
+
+def _drives_from_toml(data: dict[str, Any]) -> DriveTrain:
+    axes = data["axis"]
+    n = len(axes)
+    k = np.eye(n)
+    c = data.get("coupling", {})
+    if n >= 6:
+        k[4, 3], k[5, 3], k[5, 4] = c.get("k54", 0.0), c.get("k64", 0.0), c.get("k65", 0.0)
+
+    def col(key: str, cast: type = float) -> tuple[Any, ...]:
+        return tuple(cast(a[key]) for a in axes)
+
+    return DriveTrain(
+        gear=col("gear"), motor_inertia=col("motor_inertia"),
+        motor_rated_torque=col("motor_rated_torque"), joint_speed=col("joint_speed"),
+        coulomb=col("coulomb"), viscous=col("viscous"), stribeck_ratio=col("stribeck_ratio"),
+        stribeck_velocity=col("stribeck_velocity"), encoder_bits=col("encoder_bits", int),
+        cogging=col("cogging"), cogging_periods=col("cogging_periods", int),
+        coupling=tuple(tuple(float(x) for x in row) for row in k),
+    )
+
+
+def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
+    """Plausible drive data for a URDF that ships none (e.g. UR5 from example-robot-data).
+
+    Gear 100, rated motor torque = effort / (gear * peak factor), rotor inertia scaled with the
+    rated torque as in servo-motor catalogues (~1.6e-4 kg m^2 per N m), 4 % Coulomb friction.
+    """
+    n = len(effort)
+    gear = np.full(n, 100.0)
+    rated = np.asarray(effort, float) / (gear * 3.0)
+    coulomb = 0.04 * rated * gear
+    return DriveTrain(
+        gear=tuple(gear), motor_inertia=tuple(1.6e-4 * np.maximum(rated, 0.3)),
+        motor_rated_torque=tuple(rated), joint_speed=tuple(float(v) for v in velocity),
+        coulomb=tuple(coulomb), viscous=tuple(coulomb / (0.6 * np.asarray(velocity))),
+        stribeck_ratio=(1.4,) * n, stribeck_velocity=(0.05,) * n, encoder_bits=(20,) * n,
+        cogging=(0.01,) * n, cogging_periods=(48,) * n,
+        coupling=tuple(tuple(float(x) for x in row) for row in np.eye(n)),
+    )
+
+
+def tool_rotation(tilt_deg: float) -> tuple[tuple[float, ...], ...]:
+    """TCP orientation with the tool axis (flange x) pointing down, R_y(+90 deg), then tilted
+    by ``tilt_deg`` about the world x axis."""
+    c, s = np.cos(np.radians(tilt_deg)), np.sin(np.radians(tilt_deg))
+    down = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    return tuple(tuple(float(x) for x in row) for row in rx @ down)
+
+
+def load_robot(name_or_urdf: str = "ffr14", *, tcp_frame: str | None = None) -> RobotSpec:
+    """Load a shipped robot by name (``ffr14``), or any URDF file by path.
+
+    A URDF without a ``drives.toml`` next to it gets :func:`generic_drives` and no payload.
+    """
+    candidate = ROBOTS_DIR / name_or_urdf / f"{name_or_urdf}.urdf"
+    urdf = candidate if candidate.exists() else Path(name_or_urdf)
+    if not urdf.exists():
+        known = sorted(p.name for p in ROBOTS_DIR.iterdir() if (p / f"{p.name}.urdf").exists())
+        raise ConfigError(f"unknown robot {name_or_urdf!r}: not a shipped robot ({', '.join(known)}) "
+                          "and no such URDF file")
+    drives_file = urdf.parent / "drives.toml"
+    if drives_file.exists():
+        data = tomllib.loads(drives_file.read_text())
+        drives = _drives_from_toml(data)
+        p = data.get("payload", {})
+        payload = Payload(float(p.get("mass", 0.0)), tuple(p.get("com", (0, 0, 0))),
+                          tuple(p.get("inertia", (0, 0, 0))))
+        pose = data.get("pose", {})
+        home = tuple(float(x) for x in pose.get("home", (0.0,) * drives.n))
+        rotation = tool_rotation(float(pose.get("tool_tilt_deg", 0.0)))
+        frame = tcp_frame or data.get("tcp_frame", "tool0")
+    else:
+        import pinocchio as pin
+
+        model = pin.buildModelFromUrdf(str(urdf))
+        drives = generic_drives(np.asarray(model.effortLimit), np.asarray(model.velocityLimit))
+        payload = Payload()
+        home = tuple(float(x) for x in 0.5 * (model.lowerPositionLimit + model.upperPositionLimit))
+        frame = tcp_frame or model.frames[len(model.frames) - 1].name
+        rotation = tool_rotation(0.0)
+    return RobotSpec(name=urdf.stem, urdf=urdf, tcp_frame=frame, drives=drives, payload=payload,
+                     home=home, tool_rotation=rotation)
+
+
+# --------------------------------------------------------------------------- scenario
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """Which effects the true plant has beyond the nominal model, and how large they are.
+
+    A zero / False field switches the effect off. ``ideal`` has none: true == nominal.
+    """
+
+    name: str = "default"
+    friction: bool = True  # Coulomb + viscous joint friction (drives.toml values)
+    stribeck: bool = True  # static friction above Coulomb near zero speed
+    friction_id_error: float = 0.15  # nominal friction = true * (1 - e): identification bias
+    payload_mass_error: float = 0.07  # true payload mass = nominal * (1 + e)
+    payload_com_shift: float = 0.02  # m, true payload COM further out along the flange axis
+    link_error: float = 0.03  # relative std of link mass / inertia errors (fixed draw)
+    link_error_seed: int = 7  # the draw is part of the scenario, not of the run seed
+    gear_inertia: float = 0.15  # gearbox input-stage inertia / rotor inertia, unknown to nominal
+    cogging: bool = True  # motor torque ripple (drives.toml amplitudes)
+    quantization: bool = True  # encoder quantisation (drives.toml bits)
+    torque_noise: float = 0.003  # current-sensor noise std / rated motor torque
+    velocity_noise: float = 0.02  # rad/s motor side, std of the speed-measurement noise
+    delay_cycles: int = 1  # transport delay of commands to the drives, servo cycles
+
+    def replace(self, **changes: Any) -> "Scenario":
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ConfigError(f"unknown scenario field(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+
+SCENARIOS: dict[str, Scenario] = {
+    "ideal": Scenario(name="ideal", friction=False, stribeck=False, friction_id_error=0.0,
+                      payload_mass_error=0.0, payload_com_shift=0.0, link_error=0.0,
+                      gear_inertia=0.0, cogging=False, quantization=False, torque_noise=0.0,
+                      velocity_noise=0.0, delay_cycles=0),
+    "default": Scenario(name="default"),
+    "hard": Scenario(name="hard", friction_id_error=0.3, payload_mass_error=0.2,
+                     payload_com_shift=0.05, link_error=0.08, gear_inertia=0.3,
+                     torque_noise=0.006, velocity_noise=0.05, delay_cycles=2),
+}
+
+
+def get_scenario(name: str) -> Scenario:
+    try:
+        return SCENARIOS[name]
+    except KeyError:
+        raise ConfigError(f"unknown scenario {name!r}; known: {', '.join(SCENARIOS)}") from None
+
+
+@dataclass(frozen=True)
+class TrueParams:
+    """What the MuJoCo plant simulates. Tuners never see this."""
+
+    link_scale: tuple[float, ...]  # per moving link: mass and inertia factor
+    payload: Payload
+    motor_inertia: tuple[float, ...]  # rotor + gearbox input stage
+    coulomb: tuple[float, ...]
+    viscous: tuple[float, ...]
+    static: tuple[float, ...]  # breakaway friction (= coulomb without Stribeck)
+    stribeck_velocity: tuple[float, ...]
+    cogging_amplitude: tuple[float, ...]  # N m, motor side
+    encoder_resolution: tuple[float, ...] | None  # rad per count, motor side
+    torque_noise: tuple[float, ...]  # N m std, motor side
+    velocity_noise: float
+    delay_cycles: int
+
+
+@dataclass(frozen=True)
+class NominalParams:
+    """What the user identified: Pinocchio's model is built from this."""
+
+    payload: Payload
+    motor_inertia: tuple[float, ...]
+    coulomb: tuple[float, ...]
+    viscous: tuple[float, ...]
+
+
+def true_params(robot: RobotSpec, sc: Scenario) -> TrueParams:
+    d = robot.drives
+    n = d.n
+    rng = np.random.default_rng(sc.link_error_seed)
+    scale = 1.0 + sc.link_error * rng.standard_normal(n)
+    fr = 1.0 if sc.friction else 0.0
+    coulomb = fr * np.asarray(d.coulomb)
+    static = coulomb * (np.asarray(d.stribeck_ratio) if sc.stribeck else 1.0)
+    pl = robot.payload
+    payload = Payload(pl.mass * (1.0 + sc.payload_mass_error),
+                      (pl.com[0] + sc.payload_com_shift, pl.com[1], pl.com[2]),
+                      tuple(float(i) * (1.0 + sc.payload_mass_error) for i in pl.inertia))
+    rated = np.asarray(d.motor_rated_torque)
+    enc = tuple(2 * np.pi / 2.0**b for b in d.encoder_bits) if sc.quantization else None
+    return TrueParams(
+        link_scale=tuple(scale), payload=payload,
+        motor_inertia=tuple(np.asarray(d.motor_inertia) * (1.0 + sc.gear_inertia)),
+        coulomb=tuple(coulomb), viscous=tuple(fr * np.asarray(d.viscous)), static=tuple(static),
+        stribeck_velocity=d.stribeck_velocity,
+        cogging_amplitude=tuple((np.asarray(d.cogging) * rated) if sc.cogging else np.zeros(n)),
+        encoder_resolution=enc, torque_noise=tuple(sc.torque_noise * rated),
+        velocity_noise=sc.velocity_noise, delay_cycles=sc.delay_cycles,
+    )
+
+
+def nominal_params(robot: RobotSpec, sc: Scenario) -> NominalParams:
+    d = robot.drives
+    fr = (1.0 - sc.friction_id_error) if sc.friction else 0.0
+    return NominalParams(payload=robot.payload, motor_inertia=d.motor_inertia,
+                         coulomb=tuple(fr * np.asarray(d.coulomb)),
+                         viscous=tuple(fr * np.asarray(d.viscous)))
+
+
+# --------------------------------------------------------------------------- controller
+
+
+@dataclass(frozen=True)
+class ControllerConfig:
+    """The industrial controller: interface, rates and servo tuning.
+
+    Rates: ``physics_dt`` divides ``servo_dt`` divides ``ipo_dt``. The servo (position P,
+    velocity PI) runs every ``servo_dt``; commands arrive every ``ipo_dt`` and are linearly
+    interpolated; the current loop is a first-order lag simulated at ``physics_dt``.
+    Gains are derived by :mod:`ffgym.servo` the way a servo engineer tunes an LTI loop: for the
+    nominal inertia at the robot's home pose.
+    """
+
+    name: str = "siasun"
+    interface: Interface = "torque+velocity"
+    ipo_dt: float = 0.004  # s, interpolation cycle
+    servo_dt: float = 0.001  # s, position + velocity loop
+    physics_dt: float = 0.00025  # s, MuJoCo step (current loop simulated exactly at this rate)
+    # Tuning: velocity-loop bandwidth at the low end of the typical 10-40 Hz (heavy arm, first
+    # resonance ~15-25 Hz), position gain ~ bandwidth / 4. Calibrated so that the standard
+    # controller's errors sit where the papers measured them (README, "Calibration").
+    velocity_bandwidth_hz: tuple[float, ...] = (10.0, 10.0, 10.0, 12.0, 12.0, 12.0)
+    integral_corner_ratio: float = 0.25  # PI zero at this fraction of the velocity bandwidth
+    kp: tuple[float, ...] = (15.0, 15.0, 15.0, 18.0, 18.0, 18.0)  # 1/s, position loop
+    # Setpoint alignment (drive "symmetrisation"): the speed measurement (backward difference +
+    # low-pass) lags ~1 cycle, so the velocity feedforward is delayed to match; the torque
+    # command acts one cycle after it is computed, so the torque feedforward is taken ahead.
+    vff_delay_cycles: int = 1
+    tff_lead_cycles: int = 1
+    current_bandwidth_hz: float = 1000.0
+    velocity_filter_hz: float = 400.0  # low-pass on the differentiated encoder
+    following_error_limit: float = 0.15  # rad (joint), the drive's following-error window
+    overspeed_factor: float = 1.3  # fault when |qd| exceeds this times the joint speed limit
+
+    def __post_init__(self) -> None:
+        if self.interface not in INTERFACES:
+            raise ConfigError(f"unknown interface {self.interface!r}; known: {', '.join(INTERFACES)}")
+        for name, v in (("physics_dt", self.physics_dt), ("servo_dt", self.servo_dt),
+                        ("ipo_dt", self.ipo_dt)):
+            if not (np.isfinite(v) and v > 0):
+                raise ConfigError(f"{name} must be a positive number of seconds, got {v!r}")
+        self.ratio("servo_dt", "physics_dt")
+        self.ratio("ipo_dt", "servo_dt")
+
+    def ratio(self, coarse: str, fine: str) -> int:
+        a, b = getattr(self, coarse), getattr(self, fine)
+        r = a / b
+        if abs(r - round(r)) > 1e-6 * r or round(r) < 1:
+            raise ConfigError(f"rates do not divide: {coarse}={a:g} s is not an integer multiple "
+                              f"of {fine}={b:g} s (ratio {r:.6g})")
+        return int(round(r))
+
+    @property
+    def substeps(self) -> int:
+        return self.ratio("servo_dt", "physics_dt")
+
+    @property
+    def ipo_every(self) -> int:
+        return self.ratio("ipo_dt", "servo_dt")
+
+    def replace(self, **changes: Any) -> "ControllerConfig":
+        unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
+        if unknown:
+            raise ConfigError(f"unknown controller field(s): {', '.join(sorted(unknown))}")
+        return dataclasses.replace(self, **changes)
+
+
+def _exact(x: float) -> float:
+    return float(Fraction(x).limit_denominator(100000))
+
+
+CONTROLLERS: dict[str, ControllerConfig] = {
+    # first paper: SIASUN controller, torque and velocity feedforward, 4 ms interpolation
+    "siasun": ControllerConfig(),
+    # second paper: KUKA KRC1, only a (fictive) joint path can be commanded, every 12 ms
+    "krc1": ControllerConfig(name="krc1", interface="position", ipo_dt=0.012,
+                             velocity_bandwidth_hz=(12.0, 12.0, 12.0, 15.0, 15.0, 15.0),
+                             kp=(18.0, 18.0, 18.0, 21.0, 21.0, 21.0)),
+    # third paper: KUKA IR 361 + COMRADE, velocity feedforward, 150 Hz position loop
+    # (an older analog velocity loop: lower position gain)
+    "comrade": ControllerConfig(name="comrade", interface="velocity", ipo_dt=_exact(1 / 150),
+                                servo_dt=_exact(1 / 900), physics_dt=_exact(1 / 3600),
+                                velocity_bandwidth_hz=(10.0, 10.0, 10.0, 12.0, 12.0, 12.0),
+                                kp=(10.0, 10.0, 10.0, 12.0, 12.0, 12.0)),
+}
+
+
+def get_controller(name: str) -> ControllerConfig:
+    try:
+        return CONTROLLERS[name]
+    except KeyError:
+        raise ConfigError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}") from None
+
+
+__all__ = [
+    "CONTROLLERS", "INTERFACES", "SCENARIOS", "ControllerConfig", "DriveTrain", "Interface",
+    "NominalParams", "Payload", "RobotSpec", "Scenario", "TrueParams", "get_controller", "get_scenario", "load_robot", "nominal_params", "true_params",
+]

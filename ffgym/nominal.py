@@ -1,0 +1,150 @@
+"""The nominal model: what a user of the robot knows (Pinocchio).
+
+Kinematics from the URDF, rigid-body dynamics with the nominal payload, the reflected motor
+inertia of the coupled drive train (datasheet rotor inertia), and an identified Coulomb +
+viscous friction model. The true plant differs from this by the scenario's named effects.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ffgym.config import NominalParams, RobotSpec, Scenario, get_scenario, nominal_params
+from ffgym.errors import TaskError
+
+# Coulomb friction sign() is smoothed over this joint speed (rad/s) for feedforward use.
+FRICTION_SMOOTHING = 1e-3
+
+
+@dataclass(frozen=True)
+class IKResult:
+    q: np.ndarray  # (N, n) joint positions
+    residual: np.ndarray  # (N,) final pose error norm
+
+
+class NominalModel:
+    """Pinocchio model of the robot with nominal parameters.
+
+    The model object is immutable after construction; scratch ``pin.Data`` lives alongside it.
+    """
+
+    def __init__(self, robot: RobotSpec, params: NominalParams) -> None:
+        self.robot = robot
+        self.params = params
+        self.model = pin.buildModelFromUrdf(str(robot.urdf))
+        if robot.tcp_frame not in [f.name for f in self.model.frames]:
+            raise TaskError(f"TCP frame {robot.tcp_frame!r} not in {robot.urdf.name}")
+        self.tcp_id = self.model.getFrameId(robot.tcp_frame)
+        pl = params.payload
+        if pl.mass > 0:
+            flange = self.model.frames[self.tcp_id].parentJoint
+            self.model.inertias[flange] = self.model.inertias[flange] + pin.Inertia(
+                pl.mass, np.asarray(pl.com, float), np.diag(pl.inertia))
+        self.data = self.model.createData()
+        self.n = self.model.nv
+        self.G = robot.drives.motor_matrix()  # motor angles = G @ q
+        self.motor_inertia_joint = self.G.T @ np.diag(params.motor_inertia) @ self.G
+        self.coulomb = np.asarray(params.coulomb)
+        self.viscous = np.asarray(params.viscous)
+        self.lower = np.asarray(self.model.lowerPositionLimit)
+        self.upper = np.asarray(self.model.upperPositionLimit)
+
+    @classmethod
+    def for_scenario(cls, robot: RobotSpec, scenario: Scenario | str = "default") -> "NominalModel":
+        sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
+        return cls(robot, nominal_params(robot, sc))
+
+    # ------------------------------------------------------------------ kinematics
+    def fk(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """TCP position (m) and rotation matrix in the world frame."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        oMf = self.data.oMf[self.tcp_id]
+        return oMf.translation.copy(), oMf.rotation.copy()
+
+    def fk_positions(self, qs: np.ndarray) -> np.ndarray:
+        """TCP positions (N, 3) for joint positions (N, n)."""
+        out = np.empty((len(qs), 3))
+        for k, q in enumerate(qs):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            out[k] = self.data.oMf[self.tcp_id].translation
+        return out
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """6 x n TCP Jacobian, world-aligned (linear rows first)."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.tcp_id,
+                                        pin.LOCAL_WORLD_ALIGNED)
+
+    def ik(self, pos: np.ndarray, rot: np.ndarray, q0: np.ndarray, *, tol: float = 1e-12,
+           max_iter: int = 60) -> tuple[np.ndarray, float]:
+        """Newton IK from ``q0`` (continuity along a path comes from warm starts)."""
+        q = np.array(q0, float)
+        target = pin.SE3(rot, pos)
+        err = np.inf
+        for _ in range(max_iter):
+            pin.framesForwardKinematics(self.model, self.data, q)
+            cur = self.data.oMf[self.tcp_id]
+            # error in the world-aligned frame: position difference and rotation log
+            e = np.concatenate([target.translation - cur.translation,
+                                pin.log3(target.rotation @ cur.rotation.T)])
+            err = float(np.linalg.norm(e))
+            if err < tol:
+                break
+            J = pin.computeFrameJacobian(self.model, self.data, q, self.tcp_id,
+                                         pin.LOCAL_WORLD_ALIGNED)
+            dq = np.linalg.solve(J.T @ J + 1e-12 * np.eye(self.n), J.T @ e)
+            q = q + dq
+        return q, err
+
+    def ik_path(self, positions: np.ndarray, rot: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """IK along a densely sampled path; raises :class:`TaskError` naming the bad point."""
+        q_prev, err0 = self.ik(positions[0], rot, q0, tol=1e-12, max_iter=200)
+        qs = np.empty((len(positions), self.n))
+        for k, p in enumerate(positions):
+            q, err = self.ik(p, rot, q_prev)
+            step = np.abs(q - q_prev).max()
+            if err > 1e-7 or step > 0.1:
+                raise TaskError(f"path point {k} at {_fmt(p)} m is unreachable for the robot "
+                                f"(IK residual {err:.2g}, joint jump {step:.2g} rad)")
+            if np.any(q < self.lower - 1e-9) or np.any(q > self.upper + 1e-9):
+                j = int(np.argmax((q < self.lower) | (q > self.upper)))
+                raise TaskError(f"path point {k} at {_fmt(p)} m needs joint {j + 1} = "
+                                f"{q[j]:.3f} rad, outside its limits [{self.lower[j]:.3f}, "
+                                f"{self.upper[j]:.3f}]")
+            qs[k] = q
+            q_prev = q
+        return qs
+
+    def min_singular_value(self, q: np.ndarray) -> float:
+        J = self.jacobian(q)
+        # scale angular rows by a 1 m lever so both parts are comparable
+        return float(np.linalg.svd(J, compute_uv=False).min())
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        M = pin.crba(self.model, self.data, q)
+        M = np.triu(M) + np.triu(M, 1).T
+        return M + self.motor_inertia_joint
+
+    def rigid_body_torque(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """RNEA (links + payload) plus reflected motor inertia; no friction."""
+        return pin.rnea(self.model, self.data, q, qd, qdd) + self.motor_inertia_joint @ qdd
+
+    def friction_torque(self, qd: np.ndarray) -> np.ndarray:
+        return self.coulomb * np.tanh(qd / FRICTION_SMOOTHING) + self.viscous * qd
+
+    def inverse_dynamics(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Joint torques (N m) for trajectories (N, n) or single states (n,)."""
+        q, qd, qdd = (np.asarray(a, float) for a in (q, qd, qdd))
+        if q.ndim == 1:
+            return self.rigid_body_torque(q, qd, qdd) + self.friction_torque(qd)
+        out = np.empty_like(q)
+        for k in range(len(q)):
+            out[k] = pin.rnea(self.model, self.data, q[k], qd[k], qdd[k])
+        return out + qdd @ self.motor_inertia_joint.T + self.friction_torque(qd)
+
+
+def _fmt(p: np.ndarray) -> str:
+    return "(" + ", ".join(f"{x:.3f}" for x in p) + ")"

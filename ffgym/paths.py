@@ -1,0 +1,364 @@
+"""Cartesian paths, speed profiles and tasks.
+
+A :class:`Path` is a chain of line and arc segments at constant TCP orientation. A speed
+profile is planned along it (:func:`plan_motion`): path speed limited by the task speed, by the
+lateral acceleration on curves and to rest at sharp corners, with a path-acceleration limit,
+then made jerk-limited by a moving-average filter (an S-curve). The :class:`Task` turns the
+motion into a joint :class:`~ffgym.record.Reference` by IK on the nominal model, sampled on
+the servo grid, with a short rest before and a settling tail after the motion.
+
+Named paper tasks are in :data:`TASKS`; :func:`get_task` also accepts custom tasks.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+
+from ffgym.config import ControllerConfig, get_controller
+from ffgym.errors import TaskError
+from ffgym.nominal import NominalModel
+from ffgym.record import Reference
+
+Vec = tuple[float, float, float]
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v)
+
+
+# --------------------------------------------------------------------------- geometry
+
+
+@dataclass(frozen=True)
+class Line:
+    p0: Vec
+    p1: Vec
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.p1, self.p0)))
+
+    def sample(self, u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        d = _unit(np.subtract(self.p1, self.p0))
+        pts = np.asarray(self.p0) + u[:, None] * d
+        return pts, np.tile(d, (len(u), 1)), np.zeros(len(u))
+
+
+@dataclass(frozen=True)
+class Arc:
+    """Arc of ``radius`` around ``center``; starts at center + r*u heading along v (u ⊥ v)."""
+
+    center: Vec
+    radius: float
+    u: Vec
+    v: Vec
+    angle: float  # rad swept
+
+    @property
+    def length(self) -> float:
+        return self.radius * self.angle
+
+    def sample(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        phi = s / self.radius
+        u, v = np.asarray(self.u), np.asarray(self.v)
+        c, sn = np.cos(phi)[:, None], np.sin(phi)[:, None]
+        pts = np.asarray(self.center) + self.radius * (c * u + sn * v)
+        tan = -sn * u + c * v
+        return pts, tan, np.full(len(s), 1.0 / self.radius)
+
+
+Segment = Line | Arc
+
+
+@dataclass(frozen=True)
+class Path:
+    segments: tuple[Segment, ...]
+
+    @property
+    def length(self) -> float:
+        return float(sum(s.length for s in self.segments))
+
+    def sample(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Points, unit tangents and curvature at arc lengths ``s`` (m)."""
+        s = np.clip(np.asarray(s, float), 0.0, self.length)
+        pts, tan, kap = np.empty((len(s), 3)), np.empty((len(s), 3)), np.empty(len(s))
+        start = 0.0
+        for i, seg in enumerate(self.segments):
+            end = start + seg.length
+            last = i == len(self.segments) - 1
+            mask = (s >= start) & ((s < end) | last)
+            if mask.any():
+                pts[mask], tan[mask], kap[mask] = seg.sample(s[mask] - start)
+            start = end
+        return pts, tan, kap
+
+    def corners(self) -> list[float]:
+        """Arc lengths of tangent discontinuities (the robot must stop there)."""
+        out, start = [], 0.0
+        for a, b in zip(self.segments[:-1], self.segments[1:]):
+            start += a.length
+            _, ta, _ = a.sample(np.array([a.length]))
+            _, tb, _ = b.sample(np.array([0.0]))
+            if float(ta[0] @ tb[0]) < 1.0 - 1e-6:
+                out.append(start)
+        return out
+
+
+def line(p0: Vec, p1: Vec) -> Path:
+    return Path((Line(tuple(p0), tuple(p1)),))
+
+
+def circle(center: Vec, radius: float, normal: Vec = (0, 0, 1), start: Vec | None = None) -> Path:
+    """Full circle around ``normal``; starts at center + r*start (default: +x, or -z if vertical)."""
+    n = _unit(np.asarray(normal, float))
+    if start is None:
+        start = (1.0, 0.0, 0.0) if abs(n[0]) < 0.9 else (0.0, 0.0, -1.0)
+    u = np.asarray(start, float)
+    u = _unit(u - (u @ n) * n)
+    v = np.cross(n, u)
+    return Path((Arc(tuple(center), float(radius), tuple(u), tuple(v), 2 * math.pi),))
+
+
+def polyline(points: list[Vec], blend: float = 0.0) -> Path:
+    """Straight segments through waypoints with circular blends of radius ``blend`` (m) at the
+    corners; ``blend=0`` gives sharp edges where the robot stops."""
+    p = [np.asarray(x, float) for x in points]
+    if len(p) < 2:
+        raise TaskError("a polyline needs at least two waypoints")
+    for i in range(len(p) - 1):
+        if np.linalg.norm(p[i + 1] - p[i]) < 1e-9:
+            raise TaskError(f"waypoints {i} and {i + 1} coincide at {tuple(p[i])}")
+    segs: list[Segment] = []
+    cur = p[0]
+    for i in range(1, len(p) - 1):
+        a, b = _unit(p[i] - p[i - 1]), _unit(p[i + 1] - p[i])
+        theta = math.acos(float(np.clip(a @ b, -1.0, 1.0)))
+        if blend <= 0 or theta < 1e-6 or theta > math.pi - 1e-3:
+            segs.append(Line(tuple(cur), tuple(p[i])))
+            cur = p[i]
+            continue
+        d = blend * math.tan(theta / 2)
+        room = 0.5 * min(np.linalg.norm(p[i] - p[i - 1]), np.linalg.norm(p[i + 1] - p[i]))
+        r = blend if d <= room else room / math.tan(theta / 2)
+        d = r * math.tan(theta / 2)
+        t1, t2 = p[i] - a * d, p[i] + b * d
+        nrm = _unit(b - (a @ b) * a)
+        center = t1 + r * nrm
+        segs.append(Line(tuple(cur), tuple(t1)))
+        segs.append(Arc(tuple(center), r, tuple(-nrm), tuple(a), theta))
+        cur = t2
+    segs.append(Line(tuple(cur), tuple(p[-1])))
+    return Path(tuple(s for s in segs if s.length > 1e-12))
+
+
+def chain(*paths: Path) -> Path:
+    return Path(tuple(s for p in paths for s in p.segments))
+
+
+# --------------------------------------------------------------------------- speed profile
+
+
+@dataclass(frozen=True)
+class Motion:
+    t: np.ndarray  # s
+    s: np.ndarray  # m
+    sd: np.ndarray  # m/s
+
+
+def _plan_piece(length: float, v_lim: np.ndarray, ds: float, a: float, dt: float, t_j: float) -> np.ndarray:
+    """Arc length on the time grid for one rest-to-rest piece."""
+    v = v_lim.copy()
+    v[0] = v[-1] = 0.0
+    for i in range(1, len(v)):  # forward: accelerate at most a
+        v[i] = min(v[i], math.sqrt(v[i - 1] ** 2 + 2 * a * ds))
+    for i in range(len(v) - 2, -1, -1):  # backward: brake at most a
+        v[i] = min(v[i], math.sqrt(v[i + 1] ** 2 + 2 * a * ds))
+    s_grid = np.linspace(0.0, length, len(v))
+    dts = 2 * ds / np.maximum(v[1:] + v[:-1], 1e-12)
+    t_of_s = np.concatenate([[0.0], np.cumsum(dts)])
+    n_t = max(int(math.ceil(t_of_s[-1] / dt)), 1)
+    t = np.arange(n_t + 1) * dt
+    s_trap = np.interp(t, t_of_s, s_grid)
+    v_t = np.diff(s_trap) / dt
+    w = max(int(round(t_j / dt)), 1)
+    # moving average over t_j: trapezoidal acceleration, jerk <= a / t_j (S-curve)
+    v_s = np.convolve(np.concatenate([np.zeros(w), v_t, np.zeros(w)]), np.ones(w) / w, "full")
+    nz = np.nonzero(v_s > 1e-12)[0]
+    v_s = v_s[nz[0]: nz[-1] + 1] if len(nz) else v_s[:1]
+    s = np.concatenate([[0.0], np.cumsum(v_s) * dt])
+    return s * (length / s[-1])
+
+
+def plan_motion(path: Path, speed: float, accel: float, jerk: float, lateral_accel: float,
+                dt: float) -> Motion:
+    """Jerk-limited speed profile along ``path`` sampled every ``dt`` seconds."""
+    if not (speed > 0 and accel > 0 and jerk > 0 and lateral_accel > 0):
+        raise TaskError("speed, accel, jerk and lateral_accel must be positive")
+    stops = [0.0, *path.corners(), path.length]
+    s_all: list[np.ndarray] = []
+    offset = 0.0
+    for a0, a1 in zip(stops[:-1], stops[1:]):
+        length = a1 - a0
+        n = max(int(math.ceil(length / 2e-4)), 2)
+        grid = np.linspace(a0, a1, n + 1)
+        _, _, kap = path.sample(grid)
+        v_lim = np.minimum(speed, np.sqrt(lateral_accel / np.maximum(kap, 1e-12)))
+        piece = _plan_piece(length, v_lim, length / n, accel, dt, accel / jerk) + a0
+        s_all.append(piece if not s_all else piece[1:])
+        offset = a1
+    s = np.concatenate(s_all)
+    s[-1] = offset
+    t = np.arange(len(s)) * dt
+    return Motion(t=t, s=s, sd=np.gradient(s, dt))
+
+
+# --------------------------------------------------------------------------- tasks
+
+
+PathKind = Literal["line", "circle", "polyline", "composite"]
+Plane = Literal["horizontal", "vertical", "other"]
+
+
+@dataclass(frozen=True)
+class Task:
+    """One path execution: geometry, speed profile and the controller it runs on.
+
+    ``speed`` (m/s) is the programmed path speed; curves are slowed to ``lateral_accel``
+    (m/s^2), the path acceleration is limited to ``accel`` (m/s^2) and the jerk to ``jerk``
+    (m/s^3). ``kind``, ``size`` (m) and ``plane`` describe the path to a tuner.
+    """
+
+    name: str
+    path: Path
+    speed: float
+    accel: float = 10.0
+    jerk: float = 100.0
+    lateral_accel: float = 25.0
+    controller: str = "siasun"
+    kind: PathKind = "composite"
+    size: float = 0.0
+    plane: Plane = "other"
+    lead: float = 0.05  # s at rest before the motion
+    settle: float = 0.5  # s settling tail after the motion
+    description: str = ""
+    source: str = ""
+    rotation: tuple[tuple[float, ...], ...] | None = field(default=None, repr=False)
+
+    def controller_config(self) -> ControllerConfig:
+        return get_controller(self.controller)
+
+    def motion(self, dt: float) -> Motion:
+        return plan_motion(self.path, self.speed, self.accel, self.jerk, self.lateral_accel, dt)
+
+    def duration(self, dt: float = 0.001) -> float:
+        return self.lead + float(self.motion(dt).t[-1]) + self.settle
+
+    def reference(self, nominal: NominalModel, controller: ControllerConfig | None = None) -> Reference:
+        cfg = controller or self.controller_config()
+        return _reference(self, nominal, cfg.servo_dt)
+
+
+def _reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
+    # IK along a path costs ~0.1 s: cache per nominal model (references are immutable)
+    cache: dict[tuple[Task, float], Reference] = nominal.__dict__.setdefault("_reference_cache", {})
+    key = (task, dt)
+    if key not in cache:
+        cache[key] = _build_reference(task, nominal, dt)
+    return cache[key]
+
+
+def _build_reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
+    mo = task.motion(dt)
+    n_lead = int(round(task.lead / dt))
+    n_tail = int(round(task.settle / dt))
+    s = np.concatenate([np.zeros(n_lead), mo.s, np.full(n_tail, mo.s[-1])])
+    sd = np.concatenate([np.zeros(n_lead), mo.sd, np.zeros(n_tail)])
+    sd[np.abs(sd) < 1e-12] = 0.0
+    pts, tan, _ = task.path.sample(s)
+    rot = np.asarray(task.rotation or nominal.robot.tool_rotation, float)
+    q = nominal.ik_path(pts, rot, np.asarray(nominal.robot.home, float))
+    # joint velocity from the Jacobian (exact), higher derivatives by differentiation
+    qd = np.empty_like(q)
+    for k in range(len(q)):
+        J = nominal.jacobian(q[k])
+        twist = np.concatenate([sd[k] * tan[k], np.zeros(3)])
+        qd[k] = np.linalg.solve(J, twist)
+        sv = nominal.min_singular_value(q[k]) if k % 25 == 0 else 1.0
+        if sv < 2e-3:
+            raise TaskError(f"path point {k} at ({pts[k, 0]:.3f}, {pts[k, 1]:.3f}, {pts[k, 2]:.3f}) m "
+                            f"is (near) singular for the robot (smallest Jacobian singular value {sv:.2g})")
+    qdd = np.gradient(qd, dt, axis=0)
+    qddd = np.gradient(qdd, dt, axis=0)
+    speed_lim = np.asarray(nominal.robot.drives.joint_speed)
+    over = np.abs(qd) > speed_lim
+    if over.any():
+        k, j = np.argwhere(over)[0]
+        raise TaskError(f"task {task.name!r} needs joint {j + 1} speed {abs(qd[k, j]):.2f} rad/s at "
+                        f"t = {k * dt:.3f} s (limit {speed_lim[j]:.2f}); lower the path speed")
+    moving = sd > 0
+    tangent = tan.copy()
+    first = int(np.argmax(moving)) if moving.any() else 0
+    tangent[:first] = tan[first]
+    geometry, _, _ = task.path.sample(np.linspace(0, task.path.length, max(int(task.path.length / 5e-4), 2)))
+    t = np.arange(len(s)) * dt
+    return Reference(task=task.name, dt=dt, t=t, q=q, qd=qd, qdd=qdd, qddd=qddd, tcp=pts,
+                     tangent=tangent, geometry=geometry,
+                     motion_end=float((n_lead + len(mo.s)) * dt))
+
+
+# --------------------------------------------------------------------------- named tasks
+
+
+def _lange_path1() -> Path:
+    edges = polyline([(0.85, -0.35, 0.5), (0.85, 0.0, 0.5), (1.05, 0.0, 0.5)], blend=0.01)
+    loop = circle((1.05, 0.12, 0.5), 0.12, (0, 0, 1), start=(0, -1, 0))
+    return chain(edges, loop, line((1.05, 0.0, 0.5), (1.25, 0.0, 0.5)))
+
+
+def _lange_path2() -> Path:
+    p = (1.0, 0.0, 0.6)
+    horizontal = circle((0.85, 0.0, 0.6), 0.15, (0, 0, 1), start=(1, 0, 0))
+    vertical = circle((1.0, 0.0, 0.75), 0.15, (1, 0, 0), start=(0, 0, -1))
+    assert np.allclose(horizontal.sample(np.array([0.0]))[0][0], p)
+    return chain(horizontal, vertical)
+
+
+TASKS: dict[str, Task] = {t.name: t for t in [
+    Task("linear", line((1.0, -0.7, 0.6), (1.0, 0.7, 0.6)), speed=1.5, kind="line", size=1.4,
+         plane="horizontal", description="line 1400 mm at 1.5 m/s", source="paper 1, Sec. 5"),
+    Task("circle", circle((0.9, 0.0, 0.7), 0.1), speed=1.5, kind="circle", size=0.2,
+         plane="horizontal", description="circle r = 100 mm at 1.5 m/s", source="paper 1, Sec. 5"),
+    Task("circle-h40-0.6", circle((1.0, 0.0, 0.55), 0.2), speed=0.6, accel=3.0, jerk=30.0,
+         controller="comrade", kind="circle", size=0.4, plane="horizontal",
+         description="horizontal circle, diameter 40 cm at 0.6 m/s", source="paper 3, Table 2"),
+    Task("circle-v30-0.6", circle((1.05, 0.0, 0.8), 0.15, (1, 0, 0)), speed=0.6, accel=3.0,
+         jerk=30.0, controller="comrade", kind="circle", size=0.3, plane="vertical",
+         description="vertical circle, diameter 30 cm at 0.6 m/s", source="paper 3, Table 3"),
+    Task("circle-v40-0.3", circle((1.05, 0.0, 0.8), 0.2, (1, 0, 0)), speed=0.3, accel=3.0,
+         jerk=30.0, controller="comrade", kind="circle", size=0.4, plane="vertical",
+         description="vertical circle, diameter 40 cm at 0.3 m/s", source="paper 3, Table 3"),
+    Task("lange-path1", _lange_path1(), speed=1.2, accel=8.0, jerk=80.0, lateral_accel=12.0,
+         controller="krc1", kind="composite", size=0.6, plane="horizontal",
+         description="straight segments, an edge and a circle at full speed",
+         source="paper 2, Fig. 8 (test path)"),
+    Task("lange-path2", _lange_path2(), speed=1.0, accel=8.0, jerk=80.0, lateral_accel=12.0,
+         controller="krc1", kind="composite", size=0.3, plane="other",
+         description="a horizontal and a vertical circle, r = 150 mm (training path)",
+         source="paper 2, Sec. 4 (training path)"),
+]}
+
+
+def get_task(name: str) -> Task:
+    try:
+        return TASKS[name]
+    except KeyError:
+        raise TaskError(f"unknown task {name!r}; known: {', '.join(TASKS)}") from None
+
+
+def custom_task(path: Path, speed: float, name: str = "custom", **kw: object) -> Task:
+    """A user path on the default controller; ``kw`` sets any :class:`Task` field."""
+    return Task(name=name, path=path, speed=speed, **kw)  # type: ignore[arg-type]
