@@ -115,7 +115,7 @@ def build_mjmodel(robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig) -> tu
 
 
 @njit(cache=True, nogil=True)
-def _servo_kernel(ma, da, qpos, qvel, ctrl, act_force, tcp_pos, frictionloss, qfrc_applied,
+def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, tcp_pos, frictionloss, qfrc_applied,
                   G, Ginv, kp, kv, ki, tau_max, dt, alpha, integ0, th_c, w_ff, tau_ff,
                   enc_res, vel_noise, tau_noise, coulomb, static, v_s, cog_amp, cog_per, cog_phase,
                   substeps, ferr_lim, speed_lim, vff_shift, tff_shift,
@@ -133,7 +133,7 @@ def _servo_kernel(ma, da, qpos, qvel, ctrl, act_force, tcp_pos, frictionloss, qf
     for i in range(n):
         if static[i] > coulomb[i]:
             stribeck = True
-    _mj_kinematics(ma, da)
+    mj_kinematics(ma, da)
     for k in range(n_samples):
         # ---- measurement of the state at t_k (true state recorded alongside)
         for i in range(n):
@@ -213,8 +213,8 @@ def _servo_kernel(ma, da, qpos, qvel, ctrl, act_force, tcp_pos, frictionloss, qf
                     s += G[i, j] * cog[i]
                 qfrc_applied[j] = s
         for _ in range(substeps):
-            _mj_step(ma, da)
-        _mj_kinematics(ma, da)
+            mj_step(ma, da)
+        mj_kinematics(ma, da)
         for i in range(n):
             out_tau[k, i] = act_force[i] + tau_noise[k, i]
     return n_samples, 0, -1
@@ -298,7 +298,7 @@ class Plant:
         out_tcp = np.empty((n_samples, 3))
         enc = np.asarray(tp.encoder_resolution if tp.encoder_resolution else np.zeros(n), float)
         k_done, code, joint = _servo_kernel(
-            m._address, d._address, d.qpos, d.qvel, d.ctrl, d.actuator_force,
+            _mj_step, _mj_kinematics, m._address, d._address, d.qpos, d.qvel, d.ctrl, d.actuator_force,
             d.xpos[self.tcp_body], m.dof_frictionloss, d.qfrc_applied,
             self.G, self.Ginv, self.gains.kp, self.gains.kv, self.gains.ki, self.tau_max,
             cfg.servo_dt, lowpass_alpha(cfg.velocity_filter_hz, cfg.servo_dt), integ0,
