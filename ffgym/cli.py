@@ -1,0 +1,196 @@
+"""``ffgym`` command line.
+
+    ffgym tasks                       list the named tasks
+    ffgym run TASK [options]          execute one path on the simulated cell
+    ffgym bench / report ...          benchmark harness (benchmarks.cli)
+    ffgym reproduce NAME ...          reproduce a paper's tables (baselines.*.reproduce)
+
+User errors print one line on stderr and exit with code 2; nothing prints a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import sys
+import time
+from typing import Callable, Sequence
+
+import numpy as np
+
+from ffgym.errors import FFGymError
+
+# subcommands implemented elsewhere: name -> "module:function(argv) -> int"
+DELEGATED: dict[str, str] = {
+    "bench": "benchmarks.cli:bench_main",
+    "report": "benchmarks.cli:report_main",
+    "train": "baselines.rl.train:main",
+}
+REPRODUCE: dict[str, str] = {
+    "pre-compensation": "baselines.precomp.reproduce:main",
+    "xgboost-ilc": "baselines.xgboost_ilc.reproduce:main",
+    "lange": "baselines.lange.reproduce:main",
+}
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2
+        raise FFGymError(f"{self.prog}: {message}")
+
+
+def _vec(text: str, n: int | None = None) -> tuple[float, ...]:
+    try:
+        v = tuple(float(x) for x in text.split(","))
+    except ValueError:
+        raise FFGymError(f"not a comma-separated list of numbers: {text!r}") from None
+    if n is not None and len(v) != n:
+        raise FFGymError(f"expected {n} comma-separated numbers, got {text!r}")
+    return v
+
+
+def _custom_task(args: argparse.Namespace):
+    from ffgym.paths import circle, custom_task, polyline
+
+    if args.waypoints:
+        pts = [_vec(p, 3) for p in args.waypoints.replace(";", " ").split()]
+        path, kind = polyline(pts, blend=args.blend), "polyline"
+    elif args.circle:
+        v = _vec(args.circle)
+        if len(v) not in (4, 7):
+            raise FFGymError("--circle takes cx,cy,cz,r or cx,cy,cz,r,nx,ny,nz (m)")
+        path, kind = circle(v[:3], v[3], v[4:7] if len(v) == 7 else (0, 0, 1)), "circle"
+    else:
+        raise FFGymError("task 'custom' needs --waypoints or --circle")
+    return custom_task(path, speed=args.speed, kind=kind, size=path.length)
+
+
+def _cmd_tasks(args: argparse.Namespace) -> int:
+    from ffgym.paths import TASKS
+
+    rows = []
+    for t in TASKS.values():
+        cfg = t.controller_config()
+        rows.append((t.name, t.kind, f"{t.path.length:.3f}", f"{t.speed:.2f}",
+                     f"{t.duration(cfg.servo_dt):.2f}", f"{cfg.name} ({cfg.interface})", t.description))
+    if args.json:
+        keys = ("task", "kind", "length_m", "speed_m_s", "duration_s", "controller", "description")
+        print(json.dumps([dict(zip(keys, r)) for r in rows], indent=1))
+        return 0
+    head = ("task", "kind", "length m", "speed m/s", "duration s", "controller", "description")
+    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
+    for r in (head, *rows):
+        print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)).rstrip())
+    return 0
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from ffgym.cell import RobotCell
+    from ffgym.metrics import all_metrics
+
+    task = _custom_task(args) if args.task == "custom" else args.task
+    overrides = {k: getattr(args, k) for k in ("physics_dt", "servo_dt", "ipo_dt")
+                 if getattr(args, k) is not None}
+    cell = RobotCell.make(task, args.scenario, interface=args.interface, robot=args.robot,
+                          **overrides)
+    ref = cell.reference  # IK of the path: raises a TaskError naming an unreachable point
+    sig = cell.signals(args.controller)
+    plant = cell.plant
+    t0 = time.perf_counter()
+    rec = plant.run(ref, sig, seed=args.seed)
+    wall = time.perf_counter() - t0
+    m = all_metrics(rec)
+    out = {"task": cell.task.name, "controller": args.controller, "scenario": cell.scenario.name,
+           "seed": args.seed, "interface": cell.interface, **m, "wall_s": wall}
+    if args.plot:
+        from ffgym.plots import save_run_plot
+
+        save_run_plot(rec, args.plot)
+    if args.json:
+        print(json.dumps(out))
+    else:
+        print(f"{out['task']} | controller {args.controller} ({cell.interface}) | scenario "
+              f"{out['scenario']} | seed {args.seed} | {rec.n_samples} samples in {wall:.3f} s")
+        print("  joint RMSE (mrad): " + "  ".join(f"{v:7.3f}" for v in m["joint_rmse_mrad"]))
+        print("  joint max  (mrad): " + "  ".join(f"{v:7.3f}" for v in m["joint_max_mrad"]))
+        print(f"  cartesian mean/rms/max: {m['cart_mean_mm']:.3f} / {m['cart_rms_mm']:.3f} / "
+              f"{m['cart_max_mm']:.3f} mm;  path rms/max: {m['path_rms_mm']:.3f} / "
+              f"{m['path_max_mm']:.3f} mm;  tracking rms {m['tracking_rms_mm']:.3f} mm;  "
+              f"contour max {m['contour_max_mm']:.3f} mm")
+        print(f"  objective rmse {m['rmse']:.4f} mrad;  fault: {m['fault']}")
+        if args.plot:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
+def _delegate(target: str, argv: Sequence[str]) -> int:
+    mod_name, fn_name = target.split(":")
+    try:
+        mod = importlib.import_module(mod_name)
+    except ModuleNotFoundError as e:
+        raise FFGymError(f"this command needs {mod_name}, which cannot be imported ({e})") from None
+    fn: Callable[[Sequence[str]], int] = getattr(mod, fn_name)
+    return int(fn(list(argv)) or 0)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ffgym.config import INTERFACES, SCENARIOS
+    from ffgym.feedforward import FIXED_CONTROLLERS
+
+    p = _Parser(prog="ffgym", description="Learning feedforward control of industrial robots.")
+    sub = p.add_subparsers(dest="cmd", parser_class=_Parser)
+    t = sub.add_parser("tasks", help="list the named tasks")
+    t.add_argument("--json", action="store_true")
+    r = sub.add_parser("run", help="execute one path on the simulated robot cell")
+    r.add_argument("task", help="a task name from `ffgym tasks`, or 'custom' with --waypoints/--circle")
+    r.add_argument("--controller", default="standard", choices=FIXED_CONTROLLERS,
+                   help="none: no feedforward; standard: unity velocity feedforward (factory "
+                        "default); model: nominal inverse-dynamics torque + unity velocity ff")
+    r.add_argument("--scenario", default="default", choices=sorted(SCENARIOS))
+    r.add_argument("--interface", default=None, choices=INTERFACES,
+                   help="override the task controller's interface")
+    r.add_argument("--seed", type=int, default=0, help="noise seed")
+    r.add_argument("--robot", default="ffr14", help="shipped robot name or URDF path")
+    r.add_argument("--json", action="store_true", help="print one JSON object")
+    r.add_argument("--plot", metavar="FILE.png", help="joint errors and XY path plot")
+    for name in ("physics-dt", "servo-dt", "ipo-dt"):
+        r.add_argument(f"--{name}", type=float, default=None, help=f"override {name} (s)")
+    r.add_argument("--waypoints", help="custom polyline 'x,y,z x,y,z ...' (m)")
+    r.add_argument("--circle", help="custom circle 'cx,cy,cz,r[,nx,ny,nz]' (m)")
+    r.add_argument("--blend", type=float, default=0.01, help="custom polyline blend radius (m)")
+    r.add_argument("--speed", type=float, default=0.5, help="custom path speed (m/s)")
+    rp = sub.add_parser("reproduce", help="reproduce a paper's tables: " + ", ".join(REPRODUCE))
+    rp.add_argument("name", choices=sorted(REPRODUCE))
+    for name in DELEGATED:
+        sub.add_parser(name, help=f"see `ffgym {name} --help`", add_help=False)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        if argv and argv[0] in DELEGATED:
+            return _delegate(DELEGATED[argv[0]], argv[1:])
+        if len(argv) >= 2 and argv[0] == "reproduce" and argv[1] in REPRODUCE:
+            return _delegate(REPRODUCE[argv[1]], argv[2:])
+        args = build_parser().parse_args(argv)
+        if args.cmd == "tasks":
+            return _cmd_tasks(args)
+        if args.cmd == "run":
+            return _cmd_run(args)
+        build_parser().print_help()
+        return 2
+    except FFGymError as e:
+        print(f"ffgym: error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("ffgym: interrupted", file=sys.stderr)
+        return 130
+    except BrokenPipeError:
+        return 0
+
+
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,85 @@
+"""Plots of a run: joint errors over time (first paper, Fig. 8-9) and the XY path, desired
+against actual with the error magnified (its Fig. 10)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ffgym.metrics import all_metrics  # noqa: E402
+from ffgym.record import RunRecord  # noqa: E402
+
+
+def magnification(rec: RunRecord) -> float:
+    """A round factor that makes the largest Cartesian error ~8 % of the path's XY extent."""
+    extent = np.ptp(rec.reference.geometry[:, :2], axis=0).max()
+    err = np.linalg.norm((rec.tcp - rec.tcp_d)[:, :2], axis=1).max()
+    if err <= 0:
+        return 1.0
+    raw = 0.08 * extent / err
+    return float(10 ** np.floor(np.log10(raw))) if raw > 1 else 1.0
+
+
+def run_figure(rec: RunRecord, title: str | None = None, records: dict[str, RunRecord] | None = None):
+    """Figure with one error panel per joint and the magnified XY path.
+
+    ``records`` overlays several runs of the same task (e.g. iterations of a tuner)."""
+    runs = records or {"actual": rec}
+    n = rec.reference.n_joints
+    fig = plt.figure(figsize=(13, 6.2), constrained_layout=True)
+    grid = fig.add_gridspec(3, 4)
+    for j in range(n):
+        ax = fig.add_subplot(grid[j % 3, j // 3])
+        for label, r in runs.items():
+            ax.plot(r.t, (r.q_d[:, j] - r.q[:, j]) * 1e3, lw=0.9, label=label)
+        ax.axvline(rec.reference.motion_end, color="0.7", lw=0.6, ls=":")
+        ax.set_title(f"joint {j + 1}", fontsize=9)
+        ax.set_ylabel("error (mrad)", fontsize=8)
+        ax.tick_params(labelsize=7)
+        if j % 3 == 2:
+            ax.set_xlabel("time (s)", fontsize=8)
+        if j == 0 and len(runs) > 1:
+            ax.legend(fontsize=7)
+    ax = fig.add_subplot(grid[:, 2:])
+    mag = magnification(rec)
+    geo = rec.reference.geometry
+    ax.plot(geo[:, 0] * 1e3, geo[:, 1] * 1e3, color="k", lw=1.2, label="desired")
+    for label, r in runs.items():
+        e = r.tcp - r.tcp_d
+        p = (r.tcp_d + mag * e) * 1e3
+        ax.plot(p[:, 0], p[:, 1], lw=0.9, label=f"{label} (error x{mag:g})")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_xlabel("x (mm)")
+    ax.set_ylabel("y (mm)")
+    m = all_metrics(rec)
+    info = (f"joint RMSE (mrad): {', '.join(f'{v:.2f}' for v in m['joint_rmse_mrad'])}\n"
+            f"cart mean/max {m['cart_mean_mm']:.2f}/{m['cart_max_mm']:.2f} mm, "
+            f"path max {m['path_max_mm']:.2f} mm" + (f"\nFAULT: {rec.fault}" if rec.fault else ""))
+    ax.set_title(info, fontsize=8)
+    ax.legend(fontsize=8, loc="best")
+    fig.suptitle(title or f"{rec.reference.task} | {rec.controller} ({rec.interface}) | "
+                 f"scenario {rec.scenario} | seed {rec.seed}", fontsize=10)
+    return fig
+
+
+def save_run_plot(rec: RunRecord, path: str | Path, **kw: object) -> Path:
+    fig = run_figure(rec, **kw)  # type: ignore[arg-type]
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return out
+
+
+def run_rgb_array(rec: RunRecord) -> np.ndarray:
+    """The run figure as an (H, W, 3) uint8 image (Gymnasium ``render_mode="rgb_array"``)."""
+    fig = run_figure(rec)
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())[:, :, :3].copy()
+    plt.close(fig)
+    return img
