@@ -7,6 +7,10 @@ then made jerk-limited by a moving-average filter (an S-curve). The :class:`Task
 motion into a joint :class:`~ffgym.record.Reference` by IK on the nominal model, sampled on
 the servo grid, with a short rest before and a settling tail after the motion.
 
+Blends are circular arcs (tangent-continuous, G1): where a line meets an arc the lateral
+acceleration steps, which shows as a one-sample jerk spike in the joint reference, as on a real
+controller without spline blending.
+
 Named paper tasks are in :data:`TASKS`; :func:`get_task` also accepts custom tasks.
 """
 

@@ -60,9 +60,22 @@ FAULTS = {1: "following error", 2: "overspeed", 3: "simulation diverged (non-fin
 # --------------------------------------------------------------------------- model
 
 
+def _strip_geometry(urdf: "os.PathLike[str] | str") -> str:
+    """URDF text without visual/collision elements: the plant has no contacts and is not
+    rendered by MuJoCo, and mesh files (package:// URIs of other robots) need not resolve."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.parse(urdf).getroot()
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    return ET.tostring(root, encoding="unicode")
+
+
 def build_mjmodel(robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig) -> tuple[mujoco.MjModel, int]:
     """Compile the true plant. Returns the model and the body id of the TCP frame."""
-    spec = mujoco.MjSpec.from_file(str(robot.urdf))
+    spec = mujoco.MjSpec.from_string(_strip_geometry(robot.urdf))
     spec.compiler.fusestatic = False  # keep the TCP frame and payload as bodies
     spec.option.timestep = cfg.physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

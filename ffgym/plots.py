@@ -16,13 +16,14 @@ from ffgym.record import RunRecord  # noqa: E402
 
 
 def magnification(rec: RunRecord) -> float:
-    """A round factor that makes the largest Cartesian error ~8 % of the path's XY extent."""
+    """A round factor (1, 2, 5 x 10^k) that makes the largest XY error ~15 % of the path's extent."""
     extent = np.ptp(rec.reference.geometry[:, :2], axis=0).max()
     err = np.linalg.norm((rec.tcp - rec.tcp_d)[:, :2], axis=1).max()
-    if err <= 0:
+    raw = 0.15 * extent / err if err > 0 else 1.0
+    if raw <= 1:
         return 1.0
-    raw = 0.08 * extent / err
-    return float(10 ** np.floor(np.log10(raw))) if raw > 1 else 1.0
+    decade = 10 ** np.floor(np.log10(raw))
+    return float(max(f * decade for f in (1, 2, 5) if f * decade <= raw))
 
 
 def run_figure(rec: RunRecord, title: str | None = None, records: dict[str, RunRecord] | None = None):
