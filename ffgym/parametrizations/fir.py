@@ -25,6 +25,7 @@ from __future__ import annotations
 import numpy as np
 
 from ffgym.config import ControllerConfig, Interface
+from ffgym.errors import ConfigError
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.base import Parametrization
 from ffgym.parametrizations.sequence import _every, apply_correction
@@ -39,20 +40,17 @@ class FIR(Parametrization):
 
     Parameters, in this order (all dimensionless weights on future increments):
 
-    ========================  ==========================  ===========  ==============
-    block                     entries                      name         bounds
-    ========================  ==========================  ===========  ==============
-    ``r_d(i, j)``             ``j = 1..n``, ``i = 1..n_d``  ``rd_j{j}_{i}``  ``+-rd_bound``
-    ``r_c(i, j, j1)``         per coupling, ``i = 1..n_c``  ``rc_j{j}_from{j1}_{i}``  ``+-rc_bound``
-    ========================  ==========================  ===========  ==============
+    * ``r_d(i, j)``, ``j = 1..n``, ``i = 1..n_d``: name ``rd_j{j}_{i}``, bounds ``+-rd_bound``;
+    * ``r_c(i, j, j1)`` per coupling ``(j, j1)``, ``i = 1..n_c``: name ``rc_j{j}_from{j1}_{i}``,
+      bounds ``+-rc_bound``.
 
     Index of ``r_d(i, j)``: ``(j - 1) * n_d + (i - 1)``; the coupling blocks follow in the
     order of ``couplings``. Default all zero (``q_c = q_d``, the standard controller).
 
     Keyword args: ``n_d`` (15), ``n_c`` (15), ``couplings`` (1-based pairs, default
     :data:`WRIST_COUPLINGS` on robots with at least 6 axes, else none), ``controller`` or
-    ``ipo_dt`` (the step of ``i``; default: the servo period), ``rd_bound`` (0.25),
-    ``rc_bound`` (0.25).
+    ``ipo_dt`` (the step of ``i``; one of them is required), ``rd_bound`` (0.1),
+    ``rc_bound`` (0.05; the coupling factors are of the order of the coupling ratios, ~0.02).
     """
 
     name = "fir"
@@ -62,7 +60,7 @@ class FIR(Parametrization):
                  base: FeedforwardSignals | None = None, *, n_d: int = 15, n_c: int = 15,
                  couplings: tuple[tuple[int, int], ...] | None = None,
                  controller: ControllerConfig | None = None, ipo_dt: float | None = None,
-                 rd_bound: float = 0.25, rc_bound: float = 0.25) -> None:
+                 rd_bound: float = 0.1, rc_bound: float = 0.05) -> None:
         super().__init__(reference, nominal, interface, base)
         n = reference.n_joints
         if couplings is None:
@@ -72,6 +70,9 @@ class FIR(Parametrization):
                 raise ValueError(f"fir: coupling ({j}, {j1}) needs two different joints in 1..{n}")
         self.n_d, self.n_c = int(n_d), int(n_c)
         self.couplings = tuple((int(j), int(j1)) for j, j1 in couplings)
+        if controller is None and ipo_dt is None:
+            raise ConfigError("fir counts its steps in interpolation cycles: pass "
+                              "controller=<ControllerConfig> (e.g. cell.controller) or ipo_dt=<s>")
         self.every = _every(reference, controller, ipo_dt)
         self.names = [f"rd_j{j + 1}_{i}" for j in range(n) for i in range(1, self.n_d + 1)]
         self.names += [f"rc_j{j}_from{j1}_{i}" for j, j1 in self.couplings
