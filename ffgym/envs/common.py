@@ -1,0 +1,131 @@
+"""Pieces shared by the ffgym environments: task cells, the task descriptor, action checks."""
+
+from __future__ import annotations
+
+import inspect
+from collections.abc import Sequence as SequenceABC
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ffgym.cell import RobotCell
+from ffgym.config import Interface, Scenario
+from ffgym.errors import ConfigError
+from ffgym.metrics import all_metrics
+from ffgym.parametrizations import Parametrization, parametrization_class
+from ffgym.paths import Task
+from ffgym.record import FeedforwardSignals, RunRecord
+
+#: reward of a run the controller stopped (following-error / speed fault), in objective units
+FAULT_PENALTY = 1000.0
+
+KINDS = ("line", "circle", "polyline", "composite")
+PLANES = ("horizontal", "vertical", "other")
+
+
+def build_parametrization(name: str, cell: RobotCell, base: FeedforwardSignals | None = None,
+                          **kwargs: Any) -> Parametrization:
+    """Build a parametrisation for a cell, passing ``controller=cell.controller`` to those
+    that take it (``fir``, ``precomp``, ``sequence``, ``bspline``)."""
+    cls = parametrization_class(name)
+    if "controller" in inspect.signature(cls.__init__).parameters and "controller" not in kwargs:
+        kwargs["controller"] = cell.controller
+    try:
+        return cls(cell.reference, cell.nominal, cell.interface, base, **kwargs)
+    except TypeError as e:  # unknown keyword
+        raise ConfigError(f"parametrization {name!r}: {e}") from None
+
+
+def task_list(task: str | Task | SequenceABC[str | Task]) -> list[str | Task]:
+    if isinstance(task, (str, Task)):
+        return [task]
+    tasks = list(task)
+    if not tasks:
+        raise ConfigError("task list is empty")
+    return tasks
+
+
+@dataclass(frozen=True)
+class TaskSlot:
+    """One task of an env: its cell, parametrisation and descriptor observation."""
+
+    cell: RobotCell
+    param: Parametrization
+    descriptor: np.ndarray
+
+
+DESCRIPTOR_NAMES: tuple[str, ...] = (
+    *(f"kind_{k}" for k in KINDS), *(f"plane_{p}" for p in PLANES), "size_m", "speed_m_s",
+    "payload_kg", "duration_s", "ipo_dt_s",
+    *(f"peak_qd_j{j + 1}_rad_s" for j in range(6)), *(f"peak_qdd_j{j + 1}_rad_s2" for j in range(6)))
+
+#: upper bounds of the descriptor entries (lower bound 0); values are clipped into the box
+DESCRIPTOR_HIGH = np.array([1.0] * 7 + [5.0, 5.0, 100.0, 120.0, 0.1] + [20.0] * 6 + [500.0] * 6)
+
+
+def descriptor(cell: RobotCell) -> np.ndarray:
+    """Task descriptor (see :data:`DESCRIPTOR_NAMES`): what a user knows before running."""
+    t, ref = cell.task, cell.reference
+    kind = np.array([t.kind == k for k in KINDS], float)
+    plane = np.array([t.plane == p for p in PLANES], float)
+    n = ref.n_joints
+    pk_v = np.zeros(6)
+    pk_a = np.zeros(6)
+    pk_v[: min(n, 6)] = np.max(np.abs(ref.qd), axis=0)[:6]
+    pk_a[: min(n, 6)] = np.max(np.abs(ref.qdd), axis=0)[:6]
+    x = np.concatenate([kind, plane, [t.size, t.speed, cell.robot.payload.mass,
+                                      float(ref.t[-1]), cell.controller.ipo_dt], pk_v, pk_a])
+    return np.clip(x, 0.0, DESCRIPTOR_HIGH).astype(np.float32)
+
+
+def make_slots(tasks: list[str | Task], scenario: str | Scenario, interface: Interface | None,
+               parametrization: str, parametrization_kwargs: dict[str, Any] | None,
+               robot: str) -> list[TaskSlot]:
+    slots = []
+    for t in tasks:
+        cell = RobotCell.make(t, scenario=scenario, interface=interface, robot=robot)
+        p = build_parametrization(parametrization, cell, **(parametrization_kwargs or {}))
+        slots.append(TaskSlot(cell=cell, param=p, descriptor=descriptor(cell)))
+    ifaces = {s.cell.interface for s in slots}
+    if len(ifaces) > 1:
+        raise ConfigError(f"the tasks run on different controller interfaces ({', '.join(sorted(ifaces))}); "
+                          "pass interface=... so one action means the same on every task")
+    dims = {s.param.dim for s in slots}
+    if len(dims) > 1:
+        raise ConfigError(f"parametrization {parametrization!r} has a different size on each task "
+                          f"({sorted(dims)}); use one of fixed size (bspline, fir, precomp, vff-poly, "
+                          "tff-gain) for several tasks")
+    return slots
+
+
+def check_action(action: Any, dim: int, names: list[str]) -> tuple[np.ndarray, bool]:
+    """Normalised action -> float64 vector clipped to [-1, 1] and whether it was clipped.
+
+    Raises ``ValueError`` naming non-finite entries (index and parameter name).
+    """
+    a = np.asarray(action, dtype=float).reshape(-1)
+    if a.shape != (dim,):
+        raise ValueError(f"action must have {dim} entries, got {a.size}")
+    bad = np.flatnonzero(~np.isfinite(a))
+    if bad.size:
+        which = ", ".join(f"{i} ({names[i]}) = {a[i]}" for i in bad[:8])
+        more = f" and {bad.size - 8} more" if bad.size > 8 else ""
+        raise ValueError(f"action has non-finite entries: {which}{more}")
+    c = np.clip(a, -1.0, 1.0)
+    return c, bool(np.any(c != a))
+
+
+def run_info(rec: RunRecord) -> dict[str, Any]:
+    """Every metric of :func:`ffgym.metrics.all_metrics` plus fault flags."""
+    info: dict[str, Any] = all_metrics(rec)
+    info["fault_time"] = rec.fault_time
+    info["faulted"] = rec.fault is not None
+    return info
+
+
+def finite_reward(rec: RunRecord, value: float) -> float:
+    """-objective, or the finite :data:`FAULT_PENALTY` if the run faulted or is not finite."""
+    if rec.fault is not None or not np.isfinite(value):
+        return -FAULT_PENALTY
+    return -float(value)

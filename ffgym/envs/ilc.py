@@ -1,0 +1,126 @@
+"""K trials of one path per episode, observing the previous trial's errors (ILC as RL)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ffgym.envs.common import DESCRIPTOR_HIGH, DESCRIPTOR_NAMES
+from ffgym.envs.path_tuning import PathTuningEnv
+from ffgym.errors import ConfigError
+from ffgym.paths import Task
+from ffgym.record import RunRecord
+
+#: bound of the error entries of the observation (mrad); larger errors are clipped
+ERROR_CLIP_MRAD = 1000.0
+
+
+class PathTuningILCEnv(PathTuningEnv):
+    """Learn an update law: ``n_trials`` executions of the same path per episode.
+
+    Id ``ffgym/PathTuningILC-v0``. Same action, reward, info, arguments and noise rules as
+    :class:`~ffgym.envs.path_tuning.PathTuningEnv` (see there), plus ``n_trials`` (K, default
+    5) and ``n_profile`` (P, default 16 samples per joint of the error profile).
+
+    **Episode.** ``reset`` picks the task and returns the descriptor with the error block
+    zeroed (no trial yet). Each ``step`` is one trial; the episode ends
+    (``terminated=True``) after K trials or at the first faulted trial.
+
+    **Observation** ``Box(float32)`` of ``24 + 1 + 3 n + n P + dim`` entries
+    (n joints, dim = action size), in this order:
+
+    ==============================  =========  ==========================================
+    block                           unit       content
+    ==============================  =========  ==========================================
+    descriptor (24)                 mixed      as in ``PathTuningEnv``
+    trial fraction (1)              \\-        trials done / K
+    prev. joint RMSE (n)            mrad       ``joint_rmse_mrad`` of the previous trial
+    prev. joint max (n)             mrad       ``joint_max_mrad`` of the previous trial
+    prev. mean error (n)            mrad       mean of the measured error q_d - q_meas
+    prev. error profile (n P)       mrad       measured error q_d - q_meas, averaged over
+                                               P equal time bins, joint-major
+    prev. action (dim)              \\-        the previous (clipped) normalised action
+    ==============================  =========  ==========================================
+
+    Error entries are clipped to +-1000 mrad. The profile uses measured positions only (what a
+    tuner may see); after a faulted trial the bins past the fault hold 0.
+
+    **Version history** v0: first release.
+    """
+
+    def __init__(self, task: str | Task | list[str | Task] = "linear", *, n_trials: int = 5,
+                 n_profile: int = 16, **kwargs: Any) -> None:
+        if int(n_trials) < 1 or int(n_profile) < 1:
+            raise ConfigError(f"n_trials and n_profile must be >= 1, got {n_trials}, {n_profile}")
+        self.n_trials = int(n_trials)
+        self.n_profile = int(n_profile)
+        self._n_joints = 0
+        super().__init__(task, **kwargs)
+        self._trial = 0
+        self._err = np.zeros(self._err_size, np.float32)
+        self._prev_action = np.zeros(self.action_space.shape[0], np.float32)
+
+    @property
+    def _err_size(self) -> int:
+        n = self.slots[0].cell.reference.n_joints
+        return 3 * n + n * self.n_profile
+
+    def _make_observation_space(self) -> gym.spaces.Box:
+        dim = self.slots[0].param.dim
+        low = np.concatenate([np.zeros(len(DESCRIPTOR_HIGH) + 1), np.full(self._err_size, -ERROR_CLIP_MRAD),
+                              -np.ones(dim)]).astype(np.float32)
+        n = self.slots[0].cell.reference.n_joints
+        low[len(DESCRIPTOR_HIGH) + 1: len(DESCRIPTOR_HIGH) + 1 + 2 * n] = 0.0  # rmse, max >= 0
+        high = np.concatenate([DESCRIPTOR_HIGH, [1.0], np.full(self._err_size, ERROR_CLIP_MRAD),
+                               np.ones(dim)]).astype(np.float32)
+        return gym.spaces.Box(low, high, dtype=np.float32)
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        n = self.slots[0].cell.reference.n_joints
+        return (*DESCRIPTOR_NAMES, "trial_fraction",
+                *(f"prev_rmse_j{j + 1}_mrad" for j in range(n)),
+                *(f"prev_max_j{j + 1}_mrad" for j in range(n)),
+                *(f"prev_mean_err_j{j + 1}_mrad" for j in range(n)),
+                *(f"prev_profile_j{j + 1}_{b}_mrad" for j in range(n) for b in range(self.n_profile)),
+                *(f"prev_action_{i}" for i in range(self.action_space.shape[0])))
+
+    def _obs(self) -> np.ndarray:
+        x = np.concatenate([self._slot.descriptor, [self._trial / self.n_trials], self._err,
+                            self._prev_action])
+        return np.clip(x, self.observation_space.low, self.observation_space.high).astype(np.float32)
+
+    def _errors(self, rec: RunRecord, info: dict[str, Any]) -> np.ndarray:
+        e = (rec.q_d - rec.q_meas) * 1e3  # mrad, measured
+        N, n = rec.reference.n_samples, rec.reference.n_joints
+        bins = np.minimum((np.arange(len(e)) * self.n_profile) // N, self.n_profile - 1)
+        prof = np.zeros((self.n_profile, n))
+        counts = np.bincount(bins, minlength=self.n_profile)
+        for j in range(n):
+            s = np.bincount(bins, weights=e[:, j], minlength=self.n_profile)
+            prof[:, j] = np.divide(s, counts, out=np.zeros(self.n_profile), where=counts > 0)
+        mean = e.mean(axis=0) if len(e) else np.zeros(n)
+        x = np.concatenate([info["joint_rmse_mrad"], info["joint_max_mrad"], mean, prof.T.reshape(-1)])
+        x = np.nan_to_num(x, nan=ERROR_CLIP_MRAD, posinf=ERROR_CLIP_MRAD, neginf=-ERROR_CLIP_MRAD)
+        return np.clip(x, -ERROR_CLIP_MRAD, ERROR_CLIP_MRAD).astype(np.float32)
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        self._trial = 0
+        self._err = np.zeros(self._err_size, np.float32)
+        self._prev_action = np.zeros(self.action_space.shape[0], np.float32)
+        return super().reset(seed=seed, options=options)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        rec, reward, info = self._run(action)
+        self._trial += 1
+        self._err = self._errors(rec, info)
+        self._prev_action = np.clip(np.asarray(action, float).reshape(-1), -1, 1).astype(np.float32)
+        info["trial"] = self._trial
+        terminated = self._trial >= self.n_trials or rec.fault is not None
+        return self._obs(), reward, terminated, False, info
+
+
+__all__ = ["PathTuningILCEnv"]

@@ -1,0 +1,172 @@
+"""One path execution per episode, a feedforward parameter vector as the action."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ffgym.config import Interface, Scenario
+from ffgym.envs.common import (DESCRIPTOR_HIGH, DESCRIPTOR_NAMES, FAULT_PENALTY, TaskSlot,
+                               check_action, finite_reward, make_slots, run_info, task_list)
+from ffgym.errors import ConfigError
+from ffgym.metrics import objective as objective_fn
+from ffgym.paths import Task
+from ffgym.record import RunRecord
+
+_BLANK = (480, 640, 3)
+
+
+class PathTuningEnv(gym.Env):
+    """Tune the feedforward of an industrial robot for one execution of a Cartesian path.
+
+    Ids: ``ffgym/PathTuning-v0`` (any task), ``ffgym/LinearPath-v0`` (``task="linear"``,
+    ``parametrization="vff-poly"``), ``ffgym/CircularPath-v0`` (``task="circle"``,
+    ``parametrization="vff-poly"``). Variants are keyword arguments, never copied classes.
+
+    **Episode.** ``reset`` picks the task (uniformly from ``task`` with the env's ``np_random``
+    when it is a list, or ``options={"task": name}``) and returns its descriptor. ``step(action)``
+    decodes the action into feedforward signals, executes the whole path once on the simulated
+    plant (MuJoCo robot + cascaded servo, fresh measurement noise) and ends the episode:
+    ``terminated=True``, ``truncated=False``. Every step is one trial on the "real" robot.
+
+    **Action** ``Box(-1, 1, (dim,), float32)``: the parametrisation's normalised parameter
+    vector (:meth:`ffgym.parametrizations.Parametrization.denormalize`, piecewise linear per
+    entry, 0 = the standard controller, -1/+1 = the physical ``low``/``high``). Names and
+    physical units: ``env.unwrapped.param_names``; e.g. ``vff-poly`` has 24 entries
+    (u0 1/s, u1 -, u2 s, u3 s^2 per joint). Out-of-range entries are clipped and
+    ``info["action_clipped"]`` is True; NaN/inf entries raise ``ValueError`` naming them.
+
+    **Observation** ``Box(0, high, (24,), float32)``, the task descriptor (what a user knows
+    before running; constant within an episode):
+
+    =====  ===========================  ======  ==============================
+    index  name                         unit    note
+    =====  ===========================  ======  ==============================
+    0-3    kind_{line,circle,poly...}   \\-     one-hot: line, circle, polyline, composite
+    4-6    plane_{horizontal,...}       \\-     one-hot: horizontal, vertical, other
+    7      size_m                       m       length / diameter / extent
+    8      speed_m_s                    m/s     programmed path speed
+    9      payload_kg                   kg      nominal payload (datasheet)
+    10     duration_s                   s       run length incl. lead and tail
+    11     ipo_dt_s                     s       controller interpolation cycle
+    12-17  peak_qd_j1..6                rad/s   max abs desired joint speed
+    18-23  peak_qdd_j1..6               rad/s^2 max abs desired joint accel.
+    =====  ===========================  ======  ==============================
+
+    ``high`` = :data:`ffgym.envs.common.DESCRIPTOR_HIGH`; names in ``env.unwrapped.observation_names``.
+
+    **Reward** ``-objective(record)`` (``rmse``: mrad, RMS over joints of the joint RMSE;
+    ``max_path_error``: mm; or any scalar metric name of :mod:`ffgym.metrics`). If the
+    controller stops the run (following-error or speed fault, as a real controller does) the
+    reward is ``-FAULT_PENALTY`` (= -1000, finite) and ``info["fault"]`` says why.
+
+    **Info** every metric of :func:`ffgym.metrics.all_metrics` (``joint_rmse_mrad`` ...
+    ``fault``), ``objective_value``, ``params`` (decoded physical parameters, float64),
+    ``action_clipped``, ``faulted``, ``fault_time`` (s or None), ``noise_seed`` (the plant seed
+    of this run: ``RobotCell.run(signals, seed=info["noise_seed"])`` reproduces it), ``task``,
+    and ``record`` (the :class:`~ffgym.record.RunRecord`) if ``record=True``.
+
+    **Arguments** ``task`` (name, :class:`~ffgym.paths.Task`, or a list of them),
+    ``parametrization`` (``bspline`` default; ``vff-poly``, ``tff-gain``, ``fir``, ``precomp``,
+    ``sequence``), ``parametrization_kwargs`` (dict for its constructor), ``interface``
+    (override the task's controller interface), ``objective`` (``rmse``), ``scenario``
+    (``default``), ``robot`` (``ffr14``), ``record`` (False), ``render_mode`` (None or
+    ``"rgb_array"``: error curves and XY path of the last run via
+    :func:`ffgym.plots.run_rgb_array`).
+
+    **Noise** each step draws a fresh plant noise seed from ``np_random``: envs reset with the
+    same seed and stepped with the same actions are bit-for-bit identical; consecutive trials
+    get different noise, as on a real robot.
+
+    **Version history** v0: first release.
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 1}
+
+    def __init__(self, task: str | Task | list[str | Task] = "linear", *,
+                 parametrization: str = "bspline",
+                 parametrization_kwargs: dict[str, Any] | None = None,
+                 interface: Interface | None = None, objective: str = "rmse",
+                 scenario: str | Scenario = "default", robot: str = "ffr14",
+                 record: bool = False, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(f"render_mode {render_mode!r} not supported; use 'rgb_array' or None")
+        self.render_mode = render_mode
+        self.objective_name = objective
+        self._objective = objective_fn(objective)
+        self.record = bool(record)
+        self.slots: list[TaskSlot] = make_slots(task_list(task), scenario, interface, parametrization,
+                                                parametrization_kwargs, robot)
+        self.parametrization_name = parametrization
+        p = self.slots[0].param
+        self.param_names: list[str] = list(p.names)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (p.dim,), np.float32)
+        self.observation_space = self._make_observation_space()
+        self._slot = self.slots[0]
+        self._last: RunRecord | None = None
+
+    # ------------------------------------------------------------------ spaces
+    def _make_observation_space(self) -> gym.spaces.Box:
+        return gym.spaces.Box(0.0, DESCRIPTOR_HIGH.astype(np.float32), (len(DESCRIPTOR_HIGH),), np.float32)
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        return DESCRIPTOR_NAMES
+
+    @property
+    def task_names(self) -> list[str]:
+        return [s.cell.task.name for s in self.slots]
+
+    def _obs(self) -> np.ndarray:
+        return self._slot.descriptor.copy()
+
+    # ------------------------------------------------------------------ API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        name = (options or {}).get("task")
+        if name is not None:
+            if name not in self.task_names:
+                raise ConfigError(f"task {name!r} is not one of this env's tasks: {', '.join(self.task_names)}")
+            self._slot = self.slots[self.task_names.index(name)]
+        elif len(self.slots) > 1:
+            self._slot = self.slots[int(self.np_random.integers(len(self.slots)))]
+        else:
+            self._slot = self.slots[0]
+        self._last = None
+        return self._obs(), {"task": self._slot.cell.task.name}
+
+    def _run(self, action: Any) -> tuple[RunRecord, float, dict[str, Any]]:
+        """Execute the path once; returns the record, the reward and the info dict."""
+        slot = self._slot
+        u, clipped = check_action(action, slot.param.dim, self.param_names)
+        params = slot.param.denormalize(u)
+        seed = int(self.np_random.integers(2**31 - 1))
+        rec = slot.cell.run(slot.param.decode(params), seed=seed)
+        info = run_info(rec)
+        # all_metrics already holds rmse / max_path_error / scalar metrics: do not recompute
+        value = float(info[self.objective_name] if self.objective_name in info else self._objective(rec))
+        info["objective_value"] = value
+        info.update(params=params, action_clipped=clipped, noise_seed=seed, task=slot.cell.task.name)
+        if self.record:
+            info["record"] = rec
+        self._last = rec
+        return rec, finite_reward(rec, value), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        _, reward, info = self._run(action)
+        return self._obs(), reward, True, False, info
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode != "rgb_array":
+            return None
+        if self._last is None:  # nothing executed yet: a blank canvas of the usual size
+            return np.full(_BLANK, 255, np.uint8)
+        from ffgym.plots import run_rgb_array
+
+        return run_rgb_array(self._last)
+
+
+__all__ = ["FAULT_PENALTY", "PathTuningEnv"]
