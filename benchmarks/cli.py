@@ -1,0 +1,141 @@
+"""``ffgym bench`` and ``ffgym report`` (called by :mod:`ffgym.cli`; each returns an exit code).
+
+    ffgym bench --suite S [--tuners a,b] [--seeds N] [--budget K] --out DIR [--workers N]
+                [--executor local|ray] [--resume] [--check FILE]
+    ffgym report DIR [DIR ...] --out FOLDER [--write-check FILE --tolerance PCT]
+
+Exit codes: 0 ok; 1 a job failed or ``--check`` found a regression; 2 a user error (one line).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from ffgym.errors import FFGymError
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # one line, exit 2 (ffgym.cli prints it)
+        raise FFGymError(f"{self.prog}: {message}")
+
+
+def _bench_parser() -> argparse.ArgumentParser:
+    from benchmarks.suites import SUITES
+
+    p = _Parser(prog="ffgym bench", description="Run a benchmark suite: task x tuner x seed jobs "
+                "with a plant-run budget; each finished job is written atomically to DIR/jobs.")
+    p.add_argument("--suite", required=True, choices=sorted(SUITES))
+    p.add_argument("--tuners", help="comma-separated tuner names or module:Class (default: the "
+                                    "suite's)")
+    p.add_argument("--seeds", type=int, help="job seeds 0..N-1 (default: the suite's)")
+    p.add_argument("--budget", type=int, help="plant runs per job, identification runs included")
+    p.add_argument("--out", required=True, type=Path, help="results directory")
+    p.add_argument("--workers", type=int, default=1, help="parallel processes / Ray CPUs")
+    p.add_argument("--executor", choices=("local", "ray"), default="local")
+    p.add_argument("--ray-address", help="connect to this Ray cluster (default: start a local one)")
+    p.add_argument("--ray-local-mode", action="store_true",
+                   help="Ray's local mode (tasks run in this process; for tests)")
+    p.add_argument("--resume", action="store_true", help="skip jobs already finished in --out")
+    p.add_argument("--check", type=Path, metavar="FILE",
+                   help="exit 1 if a tuner is worse than the committed numbers in FILE by more "
+                        "than their tolerance")
+    p.add_argument("--parametrization", help="override every tuner's parametrisation")
+    p.add_argument("--interface", help="override the controller interface of every task")
+    p.add_argument("--scenario", default="default", help="plant scenario (ideal, default, hard)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    return p
+
+
+def _print_summary(jobs: list[dict[str, Any]]) -> None:
+    from benchmarks.report import objective_metric
+
+    rows: dict[tuple[str, str, str], list[float]] = {}
+    for j in jobs:
+        if j["status"] != "ok":
+            continue
+        om = objective_metric(j["job"]["objective"])
+        for e in j["evals"]:
+            key = (j["job"]["task"], e["condition"], j["job"]["tuner"])
+            rows.setdefault(key, []).append(e["improvement_pct"][om] if e["improvement_pct"][om]
+                                            is not None else np.nan)
+    print(f"{'task':<16} {'eval':<16} {'tuner':<16} {'seeds':>5} {'improvement % (mean)':>22}")
+    for (task, cond, tuner), v in sorted(rows.items()):
+        print(f"{task:<16} {cond:<16} {tuner:<16} {len(v):>5} {np.nanmean(v):>22.2f}")
+
+
+def bench_main(argv: Sequence[str]) -> int:
+    from benchmarks import harness, results
+    from benchmarks.report import check
+    from benchmarks.suites import expand
+
+    args = _bench_parser().parse_args(list(argv))
+    tuners = [t.strip() for t in args.tuners.split(",") if t.strip()] if args.tuners else None
+    jobs = expand(args.suite, tuners, args.seeds, args.budget, args.parametrization,
+                  args.interface, args.scenario)
+    if args.check is not None and not args.check.is_file():
+        raise FFGymError(f"check file {args.check} does not exist")
+    outcome = harness.run_sweep(jobs, args.out, workers=args.workers, executor=args.executor,
+                                resume=args.resume, progress=not args.quiet,
+                                ray_address=args.ray_address, ray_local_mode=args.ray_local_mode)
+    ids = {j.job_id for j in jobs}
+    done = [j for j in results.load_jobs([args.out]) if j["job"]["job_id"] in ids]
+    print(f"suite {args.suite}: {outcome.total} jobs ({outcome.ran} run, {outcome.skipped} "
+          f"already finished), {len(outcome.failed)} failed; results in {args.out}")
+    _print_summary(done)
+    code = 0
+    for jid in outcome.failed:
+        err = next(j["error"] for j in done if j["job"]["job_id"] == jid)
+        print(f"FAILED {jid}: {err}")
+        code = 1
+    if args.check is not None:
+        failures, compared = check(done, args.check)
+        for f in failures:
+            print(f"REGRESSION {f}")
+        print(f"check {args.check}: {compared} entries compared, {len(failures)} regression(s)")
+        if failures:
+            code = 1
+    return code
+
+
+def _report_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="ffgym report", description="Markdown tables and PNG plots of one or more "
+                "results directories (merged; e.g. one per tuner family).")
+    p.add_argument("dirs", nargs="+", type=Path, metavar="DIR")
+    p.add_argument("--out", required=True, type=Path, metavar="FOLDER")
+    p.add_argument("--title", default="ffgym benchmark results")
+    p.add_argument("--preamble", type=Path, help="Markdown file inserted under the title")
+    p.add_argument("--write-check", type=Path, metavar="FILE",
+                   help="also write the committed numbers for `ffgym bench --check`")
+    p.add_argument("--tolerance", type=float, default=5.0,
+                   help="relative tolerance of --write-check entries, %% (default 5)")
+    return p
+
+
+def report_main(argv: Sequence[str]) -> int:
+    from benchmarks import results
+    from benchmarks.report import write_check, write_report
+
+    args = _report_parser().parse_args(list(argv))
+    jobs = results.load_jobs(args.dirs)
+    pre = ""
+    if args.preamble:
+        try:
+            pre = args.preamble.read_text()
+        except OSError as e:
+            raise FFGymError(f"cannot read --preamble {args.preamble}: {e.strerror}") from None
+    out = write_report(jobs, args.out, title=args.title, sources=[str(d) for d in args.dirs],
+                       preamble=pre)
+    print(f"report of {len(jobs)} jobs: {out}")
+    if args.write_check:
+        n = write_check(jobs, args.write_check, args.tolerance)
+        print(f"check file with {n} entries (tolerance {args.tolerance:g} %): {args.write_check}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(bench_main(sys.argv[1:]))

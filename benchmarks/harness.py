@@ -1,0 +1,354 @@
+"""The benchmark harness: executes every plant run of a tuner, counts it, logs it, evaluates the
+result (DESIGN 8).
+
+:func:`run_job` is a pure function of a :class:`~benchmarks.suites.JobSpec`: it builds the
+training cell, lets the tuner ask for up to ``budget`` trials (identification and excitation runs
+included), runs each one on the plant with its own noise seed, then evaluates the tuner's final
+``feedforward(cell)`` with fresh noise on the training task and on every held-out condition,
+next to the standard controller with the same noise (a paired comparison). Seeds are derived from
+(job seed, trial index), so consecutive trials see different noise and a rerun is bit-identical.
+
+:func:`run_sweep` runs many jobs on local processes (default) or Ray, writes each finished job
+atomically (:mod:`benchmarks.results`) and skips finished jobs with ``resume``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+import traceback
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Iterable
+
+import numpy as np
+
+from baselines.base import Trial, Tuner, TuningContext
+from baselines.registry import make_tuner, tuner_class
+from benchmarks import results as res
+from benchmarks.suites import SUMMARY_METRICS, Condition, JobSpec
+from ffgym.cell import RobotCell
+from ffgym.config import get_scenario
+from ffgym.errors import ConfigError, FFGymError
+from ffgym.metrics import all_metrics, objective
+from ffgym.parametrizations import Parametrization, make_parametrization, parametrization_class
+from ffgym.paths import get_task
+from ffgym.record import FeedforwardSignals, RunRecord
+
+FAULT_SCORE = 1e3  # objective units (mrad / mm): a faulted run scores far worse than any real one
+FAULT_IMPROVEMENT = -100.0  # % recorded for every metric of a faulted evaluation run
+TRIAL_METRICS = SUMMARY_METRICS
+
+
+# --------------------------------------------------------------------------- seeds
+
+def trial_seed(job_seed: int, index: int) -> int:
+    """Noise seed of trial ``index`` of a job (distinct per trial, stable across reruns)."""
+    return int(np.random.SeedSequence([int(job_seed), 0, int(index)]).generate_state(1)[0])
+
+
+def eval_seed(job_seed: int, index: int) -> int:
+    """Noise seed of evaluation ``index``: a stream of its own, never seen during tuning.
+    The same for every tuner, so tuned and standard runs are compared on the same noise."""
+    return int(np.random.SeedSequence([int(job_seed), 1, int(index)]).generate_state(1)[0])
+
+
+# --------------------------------------------------------------------------- cells
+
+def make_cell(spec: JobSpec, condition: Condition | None = None) -> RobotCell:
+    """The cell of a job's training task, or of an evaluation condition (its plant changes)."""
+    task = condition.task if condition else spec.task
+    scenario = get_scenario(spec.scenario)
+    overrides: dict[str, Any] = {}
+    if condition is not None:
+        if condition.scenario:
+            scenario = scenario.replace(name=f"{scenario.name}+{condition.name}",
+                                        **dict(condition.scenario))
+        base = get_task(task).controller_config()
+        for k, v in condition.controller:
+            if k.endswith("_scale"):  # kp_scale -> kp * factor, per joint
+                key = {"kp_scale": "kp", "velocity_bandwidth_scale": "velocity_bandwidth_hz"}.get(k)
+                if key is None:
+                    raise ConfigError(f"condition {condition.name!r}: unknown gain scale {k!r}")
+                overrides[key] = tuple(float(x) * float(v) for x in getattr(base, key))
+            else:
+                overrides[k] = v
+    return RobotCell.make(task, scenario, interface=spec.interface, **overrides)
+
+
+def resolve_parametrization(spec: JobSpec, tuner: Tuner, interface: str) -> str:
+    """The job's parametrisation: the spec's, else the tuner's default, else the suite's
+    fallback for this interface (generic tuners on e.g. a position interface)."""
+    if spec.parametrization:
+        return spec.parametrization
+    name = tuner.parametrization
+    try:
+        fits = interface in parametrization_class(name).interfaces
+    except (ConfigError, ImportError):
+        fits = False
+    fb = dict(spec.fallback).get(interface)
+    return fb if (not fits and fb) else name
+
+
+# --------------------------------------------------------------------------- one job
+
+def _metrics_row(rec: RunRecord) -> dict[str, Any]:
+    m = all_metrics(rec)
+    row: dict[str, Any] = {k: float(m[k]) for k in TRIAL_METRICS}
+    row["joint_rmse_mrad"] = [float(v) for v in m["joint_rmse_mrad"]]
+    row["fault"] = m["fault"]
+    return row
+
+
+def _score(rec: RunRecord, fn: Callable[[RunRecord], float]) -> float:
+    if rec.fault is not None:
+        return FAULT_SCORE
+    s = float(fn(rec))
+    return s if np.isfinite(s) else FAULT_SCORE
+
+
+def _improvement(tuned: dict[str, Any], std: dict[str, Any]) -> dict[str, float | None]:
+    out: dict[str, float | None] = {}
+    for m in TRIAL_METRICS:
+        if tuned["fault"] is not None:
+            out[m] = FAULT_IMPROVEMENT
+        elif std[m] > 0:
+            out[m] = 100.0 * (std[m] - tuned[m]) / std[m]
+        else:
+            out[m] = None
+    return out
+
+
+@dataclass
+class _Budget:
+    """Counts plant runs; the only way a job touches the plant."""
+
+    limit: int
+    used: int = 0
+    log: list[dict[str, Any]] = field(default_factory=list)
+
+
+def _execute(spec: JobSpec, cells: dict[str, RobotCell], param: Parametrization | None,
+             trial: Trial, budget: _Budget, score_fn: Callable[[RunRecord], float]
+             ) -> tuple[RunRecord, float]:
+    if budget.used >= budget.limit:
+        raise RuntimeError("budget exhausted")  # guarded by the caller; never reached
+    task = trial.task or spec.task
+    if task not in cells:
+        cells[task] = make_cell(spec, Condition(task, task)) if task != spec.task else cells[spec.task]
+    cell = cells[task]
+    clipped = False
+    if trial.signals is not None:
+        sig: FeedforwardSignals = trial.signals
+    else:
+        if param is None:
+            raise ConfigError(f"tuner {spec.tuner!r} asked for params but has no parametrisation")
+        p = param if task == spec.task else make_parametrization(param.name, cell.reference,
+                                                                 cell.nominal, cell.interface)
+        params, clipped = p.clip(trial.params)
+        sig = p.decode(params)
+    seed = trial_seed(spec.seed, budget.used)
+    t0 = time.perf_counter()
+    rec = cell.run(sig, seed=seed)
+    wall = time.perf_counter() - t0
+    score = _score(rec, score_fn) if task == spec.task else float("nan")
+    row = {"trial": budget.used, "purpose": trial.purpose, "task": task, "seed": seed,
+           "score": score, "clipped": bool(clipped), **_metrics_row(rec), "wall_s": wall}
+    budget.log.append(row)
+    budget.used += 1
+    return rec, score
+
+
+def run_job(spec: JobSpec) -> dict[str, Any]:
+    """Run one job and return its result record (schema in :mod:`benchmarks.results`).
+
+    A tuner that raises does not stop a sweep: the job is recorded with ``status: error`` and
+    the message, and the runs it used."""
+    t_start = time.perf_counter()
+    budget = _Budget(spec.budget)
+    out: dict[str, Any] = {"schema": res.JOB_SCHEMA, "job": {**spec.to_dict(), "job_id": spec.job_id},
+                           "status": "ok", "error": None, "parametrization": None,
+                           "trials": budget.log, "evals": [], "best_params": None}
+    try:
+        score_fn = objective(spec.objective)
+        tuner = make_tuner(spec.tuner)
+        cell = make_cell(spec)
+        cells = {spec.task: cell}
+        pname = resolve_parametrization(spec, tuner, cell.interface)
+        needs = getattr(tuner, "needs_parametrization", True)
+        out["parametrization"] = pname if needs else None
+        try:
+            param: Parametrization | None = make_parametrization(pname, cell.reference,
+                                                                 cell.nominal, cell.interface)
+        except (ConfigError, ImportError, AttributeError):
+            if needs:
+                raise
+            param = None  # fixed controllers run no trials and need none
+        ctx = TuningContext(cell=cell, parametrization=param, objective=spec.objective,  # type: ignore[arg-type]
+                            budget=spec.budget, seed=spec.seed,
+                            make_cell=lambda task: cells.setdefault(
+                                task, make_cell(spec, Condition(task, task))))
+        tuner.setup(ctx)
+        while budget.used < budget.limit and not tuner.done():
+            trial = tuner.ask()
+            rec, score = _execute(spec, cells, param, trial, budget, score_fn)
+            tuner.tell(trial, rec, score)
+        if param is not None and needs:
+            out["best_params"] = [float(x) for x in np.asarray(tuner.best(), dtype=float)]
+        conditions = [Condition("train", spec.task)] + list(spec.heldout)
+        for k, cond in enumerate(conditions):
+            ecell = cell if cond.name == "train" else make_cell(spec, cond)
+            seed = eval_seed(spec.seed, k)
+            tuned = _metrics_row(ecell.run(tuner.feedforward(ecell), seed=seed))
+            std = _metrics_row(ecell.run("standard", seed=seed))
+            out["evals"].append({"condition": cond.name, "task": cond.task,
+                                 "split": "train" if k == 0 else "heldout", "seed": seed,
+                                 "tuned": tuned, "standard": std,
+                                 "improvement_pct": _improvement(tuned, std)})
+    except Exception as e:  # noqa: BLE001 - a broken tuner is a result, not a crash
+        out["status"] = "error"
+        msg = str(e) if isinstance(e, FFGymError) else f"{type(e).__name__}: {e}"
+        tb = traceback.extract_tb(e.__traceback__)
+        where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
+        out["error"] = msg + where
+        out["evals"] = []
+    out["n_runs"] = budget.used
+    out["wall_s"] = time.perf_counter() - t_start
+    return out
+
+
+# --------------------------------------------------------------------------- sweeps
+
+@dataclass(frozen=True)
+class SweepOutcome:
+    total: int  # jobs in the sweep
+    ran: int  # jobs executed now
+    skipped: int  # finished before (resume)
+    failed: list[str]  # job ids with status error (this run and before)
+
+
+def validate(jobs: Iterable[JobSpec]) -> None:
+    """Fail fast (ConfigError / TaskError) on names that cannot work, before any run."""
+    for name in sorted({j.tuner for j in jobs}):
+        tuner_class(name)
+    for j in jobs:
+        get_task(j.task)
+        objective(j.objective)
+        get_scenario(j.scenario)
+        if j.parametrization:
+            parametrization_class(j.parametrization)
+        for c in j.heldout:
+            get_task(c.task)
+
+
+def _progress(total: int, enabled: bool, desc: str):
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="job", disable=not enabled, file=sys.stderr,
+                dynamic_ncols=True, mininterval=0.5)
+
+
+def _init_worker() -> None:
+    # workers are single-threaded: 2-core machines are shared, and BLAS threads would fight
+    os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def _local(todo: list[JobSpec], workers: int):
+    if workers <= 1:
+        for spec in todo:
+            yield run_job(spec)
+        return
+    import multiprocessing as mp
+
+    # spawn, not fork: the parent may hold threads (tqdm) and numba state
+    with ProcessPoolExecutor(max_workers=workers, mp_context=mp.get_context("spawn"),
+                             initializer=_init_worker) as pool:
+        pending = {pool.submit(run_job, s) for s in todo}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in done:
+                yield f.result()
+
+
+def _ray(todo: list[JobSpec], workers: int, address: str | None, local_mode: bool):
+    try:
+        import ray
+    except ImportError:
+        raise ConfigError("the ray executor needs Ray: pip install 'ffgym[ray]' "
+                          "(or use --executor local)") from None
+    started = not ray.is_initialized()
+    if started:
+        kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
+                                  ignore_reinit_error=True, local_mode=local_mode)
+        if address:
+            kw["address"] = address
+        else:
+            kw["num_cpus"] = max(1, workers)
+        ray.init(**kw)
+    try:
+        remote = ray.remote(num_cpus=1)(run_job)
+        pending = [remote.remote(s) for s in todo]
+        while pending:
+            done, pending = ray.wait(pending, num_returns=1)
+            for ref in done:
+                yield ray.get(ref)
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def run_sweep(jobs: list[JobSpec], out: Path, *, workers: int = 1, executor: str = "local",
+              resume: bool = False, progress: bool = True, ray_address: str | None = None,
+              ray_local_mode: bool = False,
+              on_job: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
+    """Run every job not yet in ``out`` and write each one atomically as it finishes."""
+    out = Path(out)
+    ids = [j.job_id for j in jobs]
+    if len(set(ids)) != len(ids):
+        raise ConfigError("the sweep lists a job twice")
+    validate(jobs)
+    if executor not in ("local", "ray"):
+        raise ConfigError(f"unknown executor {executor!r}; known: local, ray")
+    if workers < 1:
+        raise ConfigError(f"--workers must be >= 1, got {workers}")
+    finished = res.finished_ids(out)  # parses every job file: a corrupt one is an error here
+    if finished & set(ids) and not resume:
+        raise ConfigError(f"{out} already holds {len(finished & set(ids))} of these jobs; "
+                          "pass --resume to continue the sweep, or choose another --out")
+    manifest = out / "sweep.json"
+    known: list[str] = []
+    if manifest.exists():
+        m = res.read_json(manifest)
+        if not isinstance(m, dict) or m.get("schema") != res.SWEEP_SCHEMA:
+            raise res.ResultsError(f"results file {manifest} is not a sweep manifest of schema "
+                                   f"{res.SWEEP_SCHEMA}")
+        known = list(m.get("jobs", []))
+    res.write_json(manifest, {"schema": res.SWEEP_SCHEMA,
+                              "jobs": sorted(set(known) | set(ids)),
+                              "specs": {j.job_id: j.to_dict() for j in jobs}})
+    todo = [j for j in jobs if j.job_id not in finished]
+    failed: list[str] = []
+    bar = _progress(len(jobs), progress, desc=f"bench {jobs[0].suite if jobs else ''}")
+    bar.update(len(jobs) - len(todo))
+    try:
+        stream = (_ray(todo, workers, ray_address, ray_local_mode) if executor == "ray"
+                  else _local(todo, workers))
+        for result in stream:
+            res.write_job(out, result)
+            if result["status"] != "ok":
+                failed.append(result["job"]["job_id"])
+            if on_job:
+                on_job(result)
+            bar.set_postfix_str(f"{result['job']['tuner']} {result['job']['task']} "
+                                f"s{result['job']['seed']}", refresh=False)
+            bar.update(1)
+    finally:
+        bar.close()
+    jobs_on_disk = res.load_jobs([out])
+    res.write_tables(out, jobs_on_disk)
+    failed_all = sorted({j["job"]["job_id"] for j in jobs_on_disk
+                         if j["status"] != "ok" and j["job"]["job_id"] in set(ids)})
+    return SweepOutcome(total=len(jobs), ran=len(todo), skipped=len(jobs) - len(todo),
+                        failed=failed_all)

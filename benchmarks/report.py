@@ -1,0 +1,313 @@
+"""Reports of benchmark results: Markdown tables, PNG plots, and the benchmark-CI check.
+
+:func:`write_report` turns job results (one or several results directories, merged) into
+``FOLDER/README.md`` plus ``FOLDER/plots/*.png``:
+
+- per suite and evaluation condition, one row per tuner: improvement of the job's objective
+  against the standard controller (IQM over seeds with a 95 % stratified-bootstrap CI), the same
+  for the other headline metrics, the absolute tuned objective, runs used and faults;
+- per suite, the IQM over tasks x seeds and the probability of improvement between tuners;
+- trials-to-target: COCO expected running time and ECDF plots; convergence plots (best score so
+  far per trial, median and interquartile band over seeds).
+
+:func:`write_check` stores the per-tuner means with a tolerance; :func:`check` compares a new
+sweep against such a file (``ffgym bench --check``).
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from benchmarks import stats
+from benchmarks.results import CHECK_SCHEMA, atomic_write_text, read_json, write_json
+from ffgym.errors import ConfigError, ResultsError
+
+OBJECTIVE_METRIC = {"rmse": "rmse", "max_path_error": "path_max_mm"}
+HEADLINE = ("rmse", "cart_mean_mm", "cart_max_mm", "path_max_mm")
+UNITS = {"rmse": "mrad", "cart_mean_mm": "mm", "cart_max_mm": "mm", "cart_rms_mm": "mm",
+         "path_rms_mm": "mm", "path_max_mm": "mm", "tracking_rms_mm": "mm", "contour_max_mm": "mm"}
+TARGETS = (0.02, 0.05, 0.10)  # error reduction against the standard controller on training runs
+TUNER_ORDER = ("none", "standard", "random-search", "cma-es")
+
+
+def objective_metric(objective: str) -> str:
+    return OBJECTIVE_METRIC.get(objective, objective)
+
+
+def _tuner_key(name: str) -> tuple[int, str]:
+    return (TUNER_ORDER.index(name) if name in TUNER_ORDER else len(TUNER_ORDER), name)
+
+
+def _ok(jobs: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    return [j for j in jobs if j["status"] == "ok"]
+
+
+def _group(jobs: list[dict[str, Any]], *keys: str) -> dict[tuple, list[dict[str, Any]]]:
+    g: dict[tuple, list[dict[str, Any]]] = defaultdict(list)
+    for j in jobs:
+        g[tuple(j["job"][k] for k in keys)].append(j)
+    return g
+
+
+def _eval(job: dict[str, Any], condition: str) -> dict[str, Any] | None:
+    return next((e for e in job["evals"] if e["condition"] == condition), None)
+
+
+def _values(jobs: list[dict[str, Any]], condition: str, metric: str, what: str) -> np.ndarray:
+    out = []
+    for j in jobs:
+        e = _eval(j, condition)
+        v = None if e is None else (e["improvement_pct"][metric] if what == "imp" else e[what][metric])
+        out.append(np.nan if v is None else float(v))
+    return np.array(out, dtype=float)
+
+
+def _hits(job: dict[str, Any], frac: float) -> int | None:
+    e = _eval(job, "train")
+    if e is None:
+        return None
+    target = (1 - frac) * float(e["standard"][objective_metric(job["job"]["objective"])])
+    return stats.trials_to_target([t["score"] for t in job["trials"] if t["task"] == job["job"]["task"]],
+                                  target)
+
+
+# --------------------------------------------------------------------------- plots
+
+def _plots(jobs: list[dict[str, Any]], folder: Path) -> dict[str, list[str]]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    folder.mkdir(parents=True, exist_ok=True)
+    made: dict[str, list[str]] = defaultdict(list)
+    for (suite, task), group in sorted(_group(_ok(jobs), "suite", "task").items()):
+        runners = {t: js for (t,), js in _group(group, "tuner").items()
+                   if any(j["trials"] for j in js)}
+        if not runners:
+            continue
+        fig, ax = plt.subplots(figsize=(6, 3.6))
+        std = np.nanmedian(_values(group, "train", objective_metric(group[0]["job"]["objective"]),
+                                   "standard"))
+        for tuner in sorted(runners, key=_tuner_key):
+            curves = [stats.best_so_far([t["score"] for t in j["trials"]]) for j in runners[tuner]]
+            n = max(len(c) for c in curves)
+            m = np.full((len(curves), n), np.nan)
+            for i, c in enumerate(curves):
+                m[i, :len(c)] = c
+            x = np.arange(1, n + 1)
+            med = np.nanmedian(m, axis=0)
+            ax.plot(x, med, label=f"{tuner} ({len(curves)} seeds)")
+            ax.fill_between(x, np.nanpercentile(m, 25, axis=0), np.nanpercentile(m, 75, axis=0),
+                            alpha=0.2)
+        ax.axhline(std, color="k", ls="--", lw=0.8, label="standard (eval)")
+        obj = group[0]["job"]["objective"]
+        ax.set(xlabel="plant runs", ylabel=f"best {obj} so far ({UNITS.get(objective_metric(obj), '')})",
+               title=f"{suite}: {task}")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        name = f"convergence_{suite}_{task}.png"
+        fig.savefig(folder / name, dpi=90)
+        plt.close(fig)
+        made[suite].append(name)
+    for (suite,), group in sorted(_group(_ok(jobs), "suite").items()):
+        by_tuner = {t: js for (t,), js in _group(group, "tuner").items()
+                    if any(j["trials"] for j in js)}
+        if not by_tuner:
+            continue
+        fig, axes = plt.subplots(1, len(TARGETS), figsize=(3.2 * len(TARGETS), 3), sharey=True)
+        for ax, frac in zip(np.atleast_1d(axes), TARGETS):
+            for tuner in sorted(by_tuner, key=_tuner_key):
+                js = by_tuner[tuner]
+                k, f = stats.ecdf([_hits(j, frac) for j in js], max(j["job"]["budget"] for j in js))
+                ax.step(k, f, where="post", label=tuner)
+            ax.set(xlabel="plant runs", title=f"target: -{frac:.0%} vs standard", ylim=(0, 1.02))
+        np.atleast_1d(axes)[0].set_ylabel("fraction of jobs")
+        np.atleast_1d(axes)[0].legend(fontsize=7)
+        fig.tight_layout()
+        name = f"ecdf_{suite}.png"
+        fig.savefig(folder / name, dpi=90)
+        plt.close(fig)
+        made[suite].append(name)
+    return made
+
+
+# --------------------------------------------------------------------------- tables
+
+def _md(head: list[str], rows: list[list[str]]) -> list[str]:
+    return ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)] + \
+        ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def suite_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
+    lines: list[str] = []
+    sj = [j for j in jobs if j["job"]["suite"] == suite]
+    ok = _ok(sj)
+    for (task,), group in sorted(_group(ok, "task").items()):
+        obj = group[0]["job"]["objective"]
+        om = objective_metric(obj)
+        conditions = [e["condition"] for e in group[0]["evals"]]
+        for cond in conditions:
+            etask = _eval(group[0], cond)["task"]
+            title = f"train {task}" if cond == "train" else f"train {task}, evaluated on {cond} ({etask})"
+            std_val = np.nanmean(_values(group, cond, om, "standard"))
+            lines += ["", f"#### {title}", "",
+                      f"Objective `{obj}`; standard controller: {om} = {std_val:.3f} "
+                      f"{UNITS.get(om, '')} (mean over eval seeds). Improvement % = 100 (standard - "
+                      "tuned) / standard, IQM over seeds [95 % stratified-bootstrap CI].", ""]
+            head = ["tuner", "param.", "budget", "seeds", f"{om} improvement %",
+                    f"tuned {om} ({UNITS.get(om, '')})"] + \
+                   [f"{m} %" for m in HEADLINE if m != om] + ["runs", "faults"]
+            rows = []
+            for (tuner,), tj in sorted(_group(group, "tuner").items(), key=lambda kv: _tuner_key(kv[0][0])):
+                imp = stats.stratified_bootstrap_ci(_values(tj, cond, om, "imp"))
+                tuned = np.nanmean(_values(tj, cond, om, "tuned"))
+                faults = sum(1 for j in tj if (_eval(j, cond) or {}).get("tuned", {}).get("fault"))
+                budgets = sorted({j["job"]["budget"] for j in tj})
+                rows.append([tuner, str(tj[0].get("parametrization") or "-"),
+                             ",".join(map(str, budgets)), str(len(tj)), imp.fmt(1),
+                             f"{tuned:.3f}"] +
+                            [f"{stats.iqm(_values(tj, cond, m, 'imp')):.1f}" for m in HEADLINE if m != om] +
+                            [f"{np.mean([j['n_runs'] for j in tj]):.0f}", str(faults)])
+            lines += _md(head, rows)
+    failed = [j for j in sj if j["status"] != "ok"]
+    if failed:
+        lines += ["", f"**{len(failed)} job(s) failed** (no numbers, listed so that nothing is "
+                      "dropped silently):", ""]
+        lines += [f"- `{j['job']['job_id']}`: {j['error']}" for j in failed]
+    return lines
+
+
+def aggregate_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
+    ok = [j for j in _ok(jobs) if j["job"]["suite"] == suite]
+    tasks = sorted({j["job"]["task"] for j in ok})
+    tuners = sorted({j["job"]["tuner"] for j in ok}, key=_tuner_key)
+
+    def matrix(tuner: str) -> np.ndarray:
+        cols = []
+        for task in tasks:
+            js = [j for j in ok if j["job"]["tuner"] == tuner and j["job"]["task"] == task]
+            cols.append(_values(js, "train", objective_metric(js[0]["job"]["objective"]), "imp")
+                        if js else np.array([np.nan]))
+        n = max(len(c) for c in cols)
+        return np.stack([np.pad(c, (0, n - len(c)), constant_values=np.nan) for c in cols], axis=1)
+
+    lines = ["", f"#### {suite}: all training tasks ({len(tasks)}), objective improvement %", "",
+             "IQM over tasks x seeds with a 95 % stratified-bootstrap CI (seeds resampled within "
+             "each task); ERT: COCO expected running time in plant runs to reach the target on "
+             "the training task (a fraction below the standard controller's eval score).", ""]
+    head = ["tuner", "IQM improvement %"] + [f"ERT -{f:.0%}" for f in TARGETS] + \
+           [f"solved -{f:.0%}" for f in TARGETS]
+    rows = []
+    mats = {t: matrix(t) for t in tuners}
+    for t in tuners:
+        tj = [j for j in ok if j["job"]["tuner"] == t]
+        erts, solved = [], []
+        for f in TARGETS:
+            hits = [_hits(j, f) for j in tj]
+            ert = stats.expected_running_time(hits, [j["n_runs"] for j in tj])
+            erts.append("inf" if not np.isfinite(ert) else f"{ert:.1f}")
+            solved.append(f"{sum(h is not None for h in hits)}/{len(hits)}")
+        rows.append([t, stats.stratified_bootstrap_ci(mats[t]).fmt(1)] + erts + solved)
+    lines += _md(head, rows)
+    runners = [t for t in tuners if any(j["trials"] for j in ok if j["job"]["tuner"] == t)]
+    pairs = list(itertools.permutations(runners + [t for t in ("standard",) if t in tuners
+                                                   and t not in runners], 2))
+    pairs = [(a, b) for a, b in pairs if a in runners]
+    if pairs:
+        lines += ["", f"Probability of improvement P(X > Y) on the training task's objective "
+                      "improvement, averaged over tasks [95 % CI]:", ""]
+        lines += _md(["X", "Y", "P(X > Y)"],
+                     [[a, b, stats.probability_of_improvement(mats[a], mats[b]).fmt(2)]
+                      for a, b in pairs])
+    return lines
+
+
+def write_report(jobs: list[dict[str, Any]], folder: Path, title: str = "ffgym benchmark results",
+                 sources: list[str] | None = None, preamble: str = "") -> Path:
+    folder = Path(folder)
+    if not jobs:
+        raise ResultsError("no job results to report")
+    plots = _plots(jobs, folder / "plots")
+    suites = sorted({j["job"]["suite"] for j in jobs})
+    n_fail = sum(j["status"] != "ok" for j in jobs)
+    lines = [f"# {title}", "",
+             "<!-- generated by `ffgym report`; do not edit by hand -->", ""]
+    if preamble:
+        lines += [preamble, ""]
+    lines += [f"{len(jobs)} jobs ({n_fail} failed) in suite(s) {', '.join(suites)}; tuners "
+              f"{', '.join(sorted({j['job']['tuner'] for j in jobs}, key=_tuner_key))}."]
+    if sources:
+        lines += ["", "Results from: " + ", ".join(f"`{s}`" for s in sources)]
+    for suite in suites:
+        lines += ["", f"## Suite `{suite}`"]
+        lines += aggregate_tables(jobs, suite)
+        lines += ["", f"### Per task ({suite})"]
+        lines += suite_tables(jobs, suite)
+        if plots.get(suite):
+            lines += ["", f"### Plots ({suite})", ""]
+            lines += [f"![{p}](plots/{p})" for p in plots[suite]]
+    text = "\n".join(lines) + "\n"
+    out = folder / "README.md"
+    atomic_write_text(out, text)
+    return out
+
+
+# --------------------------------------------------------------------------- benchmark CI
+
+def _means(jobs: list[dict[str, Any]]) -> dict[tuple[str, str, str, str, int], tuple[float, int]]:
+    """(suite, task, condition, tuner, budget) -> (mean tuned objective metric, seeds)."""
+    acc: dict[tuple, list[float]] = defaultdict(list)
+    for j in _ok(jobs):
+        om = objective_metric(j["job"]["objective"])
+        for e in j["evals"]:
+            acc[(j["job"]["suite"], j["job"]["task"], e["condition"], j["job"]["tuner"],
+                 j["job"]["budget"], om)].append(float(e["tuned"][om]))
+    return {k: (float(np.mean(v)), len(v)) for k, v in acc.items()}
+
+
+def write_check(jobs: list[dict[str, Any]], path: Path, tolerance_pct: float) -> int:
+    """Commit the current numbers: mean tuned objective per (suite, task, condition, tuner,
+    budget) with a relative tolerance. Returns the number of entries."""
+    if not (np.isfinite(tolerance_pct) and tolerance_pct >= 0):
+        raise ConfigError(f"--tolerance must be a percentage >= 0, got {tolerance_pct}")
+    entries = [{"suite": k[0], "task": k[1], "condition": k[2], "tuner": k[3], "budget": k[4],
+                "metric": k[5], "value": v, "seeds": n, "tolerance_pct": tolerance_pct}
+               for k, (v, n) in sorted(_means(jobs).items())]
+    write_json(path, {"schema": CHECK_SCHEMA, "entries": entries})
+    return len(entries)
+
+
+def check(jobs: list[dict[str, Any]], path: Path) -> tuple[list[str], int]:
+    """Regressions of ``jobs`` against the committed numbers in ``path``: an entry fails when
+    the new mean exceeds value (1 + tolerance_pct / 100) (all metrics: lower is better).
+    Returns (messages of failing entries, number of entries compared)."""
+    d = read_json(path)
+    if not isinstance(d, dict) or d.get("schema") != CHECK_SCHEMA or "entries" not in d:
+        raise ResultsError(f"check file {path} is not of schema {CHECK_SCHEMA}")
+    now = _means(jobs)
+    failures, compared = [], 0
+    for e in d["entries"]:
+        try:
+            key = (e["suite"], e["task"], e["condition"], e["tuner"], int(e["budget"]), e["metric"])
+            ref, tol = float(e["value"]), float(e["tolerance_pct"])
+        except (KeyError, TypeError, ValueError):
+            raise ResultsError(f"check file {path}: malformed entry {e!r}") from None
+        if key not in now:
+            continue
+        compared += 1
+        new = now[key][0]
+        limit = ref * (1 + tol / 100.0)
+        if not np.isfinite(new) or new > limit:
+            failures.append(f"{e['tuner']} on {e['task']}/{e['condition']} ({e['suite']}, budget "
+                            f"{e['budget']}): {e['metric']} = {new:.4f}, committed {ref:.4f} "
+                            f"+ {tol:g} % = {limit:.4f}")
+    if compared == 0:
+        raise ConfigError(f"check file {path} has no entry for the jobs of this sweep "
+                          "(suite, task, tuner and budget must match)")
+    return failures, compared

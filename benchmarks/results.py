@@ -1,0 +1,221 @@
+"""Results on disk: one JSON file per finished job, written atomically, and derived CSV tables.
+
+Layout of a results directory ``DIR``::
+
+    DIR/sweep.json          what was asked (suite, tuners, seeds, budget) and the job ids
+    DIR/jobs/<job_id>.json  one finished job (schema ``ffgym.bench.job/1``, below)
+    DIR/trials.csv          per-trial table of all jobs (derived; rewritten after a sweep)
+    DIR/summary.csv         per-job x evaluation-condition table (derived)
+
+A job file is written to a temporary name in the same folder and renamed with ``os.replace``,
+so a killed sweep leaves either the complete file or none; temporary names start with ``.`` and
+are never read. A job file that exists but does not parse or lacks fields is an error naming the
+file (:class:`~ffgym.errors.ResultsError`), never skipped.
+
+Job file (``ffgym.bench.job/1``)::
+
+    schema, job (JobSpec fields + job_id), status ("ok" | "error"), error (message or null),
+    parametrization (resolved name), n_runs (plant runs used), wall_s,
+    trials: [{trial, purpose, task, seed, score, clipped, fault, wall_s, rmse, cart_mean_mm,
+              cart_max_mm, cart_rms_mm, path_rms_mm, path_max_mm, tracking_rms_mm,
+              contour_max_mm, joint_rmse_mrad: [n]}],
+    evals:  [{condition, task, split ("train" | "heldout"), seed,
+              tuned: {metric: value, fault}, standard: {metric: value, fault},
+              improvement_pct: {metric: 100 (standard - tuned) / standard}}],
+    best_params: [d] (physical units of the parametrisation, null for fixed controllers)
+
+Metric units: mrad for ``rmse`` and ``joint_rmse_mrad``, mm for the ``*_mm`` metrics, s for
+``wall_s``. Everything except the ``wall_s`` columns is bit-identical when a job is rerun.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+
+from ffgym.errors import ResultsError
+
+JOB_SCHEMA = "ffgym.bench.job/1"
+SWEEP_SCHEMA = "ffgym.bench.sweep/1"
+CHECK_SCHEMA = "ffgym.bench.check/1"
+_JOB_KEYS = ("schema", "job", "status", "trials", "evals", "n_runs")
+
+
+def _clean(obj: Any) -> Any:
+    """JSON-safe: NaN/inf become null (JSON has no NaN), numpy scalars become Python ones."""
+    if isinstance(obj, dict):
+        return {str(k): _clean(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_clean(v) for v in obj]
+    if hasattr(obj, "item") and not isinstance(obj, (str, bytes)):
+        obj = obj.item()
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` so that readers see the old file or the whole new one."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_json(path: Path, obj: Any) -> None:
+    atomic_write_text(path, json.dumps(_clean(obj), indent=1, allow_nan=False) + "\n")
+
+
+def read_json(path: Path) -> Any:
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ResultsError(f"cannot read results file {path}: {e.strerror}") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise ResultsError(f"results file {path} is corrupt or truncated "
+                           f"(JSON error at line {e.lineno}, column {e.colno}: {e.msg}); "
+                           "delete it and rerun with --resume to recompute that job") from None
+
+
+def job_path(out: Path, job_id: str) -> Path:
+    return Path(out) / "jobs" / f"{job_id}.json"
+
+
+def write_job(out: Path, result: dict[str, Any]) -> Path:
+    p = job_path(out, result["job"]["job_id"])
+    write_json(p, result)
+    return p
+
+
+def load_job(path: Path) -> dict[str, Any]:
+    d = read_json(path)
+    if not isinstance(d, dict) or d.get("schema") != JOB_SCHEMA:
+        got = d.get("schema") if isinstance(d, dict) else type(d).__name__
+        raise ResultsError(f"results file {path} is not a job result of schema {JOB_SCHEMA} "
+                           f"(schema: {got!r})")
+    missing = [k for k in _JOB_KEYS if k not in d]
+    if missing:
+        raise ResultsError(f"results file {path} lacks field(s) {', '.join(missing)}")
+    if d["job"].get("job_id") != Path(path).stem:
+        raise ResultsError(f"results file {path} holds job {d['job'].get('job_id')!r}, "
+                           "not the job its name says")
+    if d["status"] == "ok" and len(d["trials"]) != d["n_runs"]:
+        raise ResultsError(f"results file {path}: n_runs = {d['n_runs']} but "
+                           f"{len(d['trials'])} trials logged")
+    return d
+
+
+def finished_ids(out: Path) -> set[str]:
+    """Job ids with a file in ``out/jobs`` (each is parsed: a corrupt file is an error)."""
+    folder = Path(out) / "jobs"
+    if not folder.is_dir():
+        return set()
+    return {load_job(p)["job"]["job_id"] for p in sorted(folder.glob("[!.]*.json"))}
+
+
+def load_jobs(dirs: Iterable[Path]) -> list[dict[str, Any]]:
+    """All job results of one or more results directories (merged; a job id present in two
+    directories with different numbers is an error, identical copies count once)."""
+    seen: dict[str, tuple[Path, dict[str, Any]]] = {}
+    any_dir = False
+    for d in dirs:
+        d = Path(d)
+        if not d.is_dir():
+            raise ResultsError(f"results directory {d} does not exist")
+        any_dir = True
+        folder = d / "jobs"
+        files = sorted(folder.glob("[!.]*.json")) if folder.is_dir() else []
+        if not files:
+            raise ResultsError(f"results directory {d} has no job results (expected {folder}/*.json)")
+        for p in files:
+            job = load_job(p)
+            jid = job["job"]["job_id"]
+            if jid in seen:
+                prev_path, prev = seen[jid]
+                if _numbers(prev) != _numbers(job):
+                    raise ResultsError(f"job {jid} is in {prev_path} and {p} with different numbers")
+                continue
+            seen[jid] = (p, job)
+    if not any_dir:
+        raise ResultsError("no results directory given")
+    return [j for _, j in sorted(seen.values(), key=lambda pj: pj[1]["job"]["job_id"])]
+
+
+def _numbers(job: dict[str, Any]) -> Any:
+    """A job without its wall times (what must be identical between reruns)."""
+    j = {k: v for k, v in job.items() if k != "wall_s"}
+    j["trials"] = [{k: v for k, v in t.items() if k != "wall_s"} for t in job["trials"]]
+    return j
+
+
+# --------------------------------------------------------------------------- tables
+
+_JOB_COLS = ("job_id", "suite", "task", "tuner", "seed", "budget", "objective")
+
+
+def summary_table(jobs: list[dict[str, Any]]) -> pd.DataFrame:
+    """One row per job and evaluation condition: tuned and standard metrics, improvement %."""
+    rows = []
+    for j in jobs:
+        base = {k: j["job"][k] for k in _JOB_COLS}
+        base.update(parametrization=j.get("parametrization"), status=j["status"],
+                    error=j.get("error"), n_runs=j["n_runs"],
+                    best_trial_score=min((t["score"] for t in j["trials"]
+                                          if t["score"] is not None), default=None))
+        if j["status"] != "ok":
+            rows.append(base)
+            continue
+        for e in j["evals"]:
+            r = dict(base)
+            r.update(condition=e["condition"], eval_task=e["task"], split=e["split"],
+                     eval_seed=e["seed"], fault=e["tuned"].get("fault"))
+            for m, v in e["tuned"].items():
+                if m != "fault":
+                    r[m] = v
+            for m, v in e["standard"].items():
+                if m != "fault":
+                    r[f"std_{m}"] = v
+            for m, v in e["improvement_pct"].items():
+                r[f"imp_{m}"] = v
+            rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def trials_table(jobs: list[dict[str, Any]]) -> pd.DataFrame:
+    """One row per plant run: job columns, the run's own task (``run_task``), score, metrics."""
+    rows = []
+    for j in jobs:
+        for t in j["trials"]:
+            r = {k: j["job"][k] for k in _JOB_COLS}
+            r["parametrization"] = j.get("parametrization")
+            r["run_task"] = t["task"]
+            r.update({k: v for k, v in t.items() if k not in ("task", "joint_rmse_mrad")})
+            for i, v in enumerate(t.get("joint_rmse_mrad") or []):
+                r[f"joint{i + 1}_rmse_mrad"] = v
+            rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def write_tables(out: Path, jobs: list[dict[str, Any]]) -> None:
+    """Rewrite ``trials.csv`` and ``summary.csv`` of ``out`` from its job files (atomically)."""
+    atomic_write_text(Path(out) / "trials.csv", trials_table(jobs).to_csv(index=False))
+    atomic_write_text(Path(out) / "summary.csv", summary_table(jobs).to_csv(index=False))
+

@@ -1,0 +1,196 @@
+"""Benchmark suites: which tasks a tuner is trained on, where its result is evaluated, with what
+budget and objective (DESIGN 8).
+
+A suite is a list of :class:`SuiteEntry` (one training task and its evaluation conditions).
+:func:`expand` turns a suite x tuners x seeds into :class:`JobSpec` objects, the unit of work of
+the harness. A job spec is plain data (picklable, JSON-able), so it travels to worker processes
+and Ray tasks and into the results file unchanged.
+
+Evaluation conditions (:class:`Condition`) are a task plus one change of the plant or controller:
+held-out paths (the ``generalization`` suite) and perturbed plants (the ``robustness`` suite) are
+the same mechanism.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from ffgym.errors import ConfigError
+
+# objective of each paper: first paper joint RMSE, third paper mean Cartesian deviation,
+# second paper maximal path error
+PAPER_OBJECTIVE: dict[str, str] = {
+    "linear": "rmse", "circle": "rmse",
+    "circle-h40-0.6": "cart_mean_mm", "circle-v30-0.6": "cart_mean_mm",
+    "circle-v40-0.3": "cart_mean_mm",
+    "lange-path1": "max_path_error", "lange-path2": "max_path_error",
+}
+
+# metrics every summary row carries (scalar; joint RMSE is summarised by ``rmse``)
+SUMMARY_METRICS: tuple[str, ...] = ("rmse", "cart_mean_mm", "cart_max_mm", "cart_rms_mm",
+                                    "path_rms_mm", "path_max_mm", "tracking_rms_mm",
+                                    "contour_max_mm")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """Where a tuned feedforward is evaluated: a task, optionally on a changed plant/controller.
+
+    ``scenario``: fields of :class:`ffgym.config.Scenario` to replace (e.g. ``delay_cycles=2``);
+    ``controller``: fields of :class:`ffgym.config.ControllerConfig` to replace; gains may be given
+    as ``{"kp_scale": 0.8}`` / ``{"velocity_bandwidth_scale": 0.8}`` (factors on the task's values).
+    """
+
+    name: str
+    task: str
+    scenario: tuple[tuple[str, Any], ...] = ()
+    controller: tuple[tuple[str, Any], ...] = ()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"name": self.name, "task": self.task, "scenario": dict(self.scenario),
+                "controller": dict(self.controller)}
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "Condition":
+        return cls(d["name"], d["task"], tuple(sorted(d.get("scenario", {}).items())),
+                   tuple(sorted(d.get("controller", {}).items())))
+
+
+@dataclass(frozen=True)
+class SuiteEntry:
+    """One training task of a suite and the conditions its result is evaluated on.
+
+    ``interface``: override the task controller's interface for training and evaluation (None:
+    the task's own). ``fallback``: parametrisation used by generic tuners whose default
+    parametrisation does not fit the interface (e.g. ``vff-poly`` on a position interface).
+    """
+
+    task: str
+    objective: str
+    heldout: tuple[Condition, ...] = ()
+    interface: str | None = None
+    fallback: dict[str, str] = field(default_factory=dict)
+
+    def __hash__(self) -> int:  # fallback is a dict
+        return hash((self.task, self.objective, self.heldout, self.interface))
+
+
+@dataclass(frozen=True)
+class Suite:
+    name: str
+    description: str
+    entries: tuple[SuiteEntry, ...]
+    tuners: tuple[str, ...]
+    seeds: int
+    budget: int
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """One job: train ``tuner`` on ``task`` with ``budget`` plant runs, job seed ``seed``, then
+    evaluate on the training condition and ``heldout``. ``parametrization`` None: resolved by the
+    harness (tuner default, else the suite's fallback for the interface)."""
+
+    suite: str
+    task: str
+    tuner: str
+    seed: int
+    budget: int
+    objective: str
+    parametrization: str | None = None
+    interface: str | None = None
+    heldout: tuple[Condition, ...] = ()
+    fallback: tuple[tuple[str, str], ...] = ()
+    scenario: str = "default"
+
+    @property
+    def job_id(self) -> str:
+        """Readable and unique: suite, task, tuner, seed, plus a hash of everything else."""
+        d = self.to_dict()
+        h = hashlib.sha1(json.dumps(d, sort_keys=True).encode()).hexdigest()[:8]
+        tuner = self.tuner.replace(":", "_").replace("/", "_")
+        return f"{self.suite}__{self.task}__{tuner}__s{self.seed}__{h}"
+
+    def to_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["heldout"] = [c.to_dict() for c in self.heldout]
+        d["fallback"] = dict(self.fallback)
+        return d
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> "JobSpec":
+        d = dict(d)
+        d["heldout"] = tuple(Condition.from_dict(c) for c in d.get("heldout", []))
+        d["fallback"] = tuple(sorted(d.get("fallback", {}).items()))
+        return cls(**d)
+
+
+# --------------------------------------------------------------------------- the suites
+
+_POSITION_FALLBACK = {"position": "fir"}  # the second paper's own command-side parametrisation
+
+_OTHER_PATHS = ("lange-path1", "linear", "circle", "circle-h40-0.6", "circle-v30-0.6",
+                "circle-v40-0.3")
+
+# one perturbation at a time, magnitudes of the ``hard`` scenario (ffgym.config)
+ROBUSTNESS_CONDITIONS: tuple[Condition, ...] = (
+    Condition("payload", "linear", scenario=(("payload_com_shift", 0.05), ("payload_mass_error", 0.2))),
+    Condition("friction", "linear", scenario=(("friction_id_error", 0.3),)),
+    Condition("noise", "linear", scenario=(("torque_noise", 0.006), ("velocity_noise", 0.05))),
+    Condition("delay", "linear", scenario=(("delay_cycles", 2),)),
+    Condition("gain", "linear", controller=(("kp_scale", 0.8), ("velocity_bandwidth_scale", 0.8))),
+)
+
+SUITES: dict[str, Suite] = {s.name: s for s in [
+    Suite("smoke", "CI check: linear, tiny budget, held-out circle",
+          (SuiteEntry("linear", "rmse", heldout=(Condition("circle", "circle"),)),),
+          tuners=("none", "standard", "random-search", "cma-es"), seeds=2, budget=6),
+    Suite("paper", "the papers' tasks, each with its paper's controller and objective",
+          tuple(SuiteEntry(t, o, fallback=_POSITION_FALLBACK) for t, o in PAPER_OBJECTIVE.items()),
+          tuners=("none", "standard", "random-search", "cma-es"), seeds=5, budget=30),
+    Suite("generalization", "tune on lange-path2, evaluate on the other paths (velocity interface "
+          "on every task, so velocity parametrisations transfer)",
+          (SuiteEntry("lange-path2", "max_path_error", interface="velocity",
+                      heldout=tuple(Condition(t, t) for t in _OTHER_PATHS)),),
+          tuners=("standard", "random-search", "cma-es"), seeds=5, budget=30),
+    Suite("robustness", "tune on linear (default plant), evaluate with one perturbation at a time",
+          (SuiteEntry("linear", "rmse", heldout=ROBUSTNESS_CONDITIONS),),
+          tuners=("standard", "random-search", "cma-es"), seeds=5, budget=30),
+]}
+
+
+def get_suite(name: str) -> Suite:
+    try:
+        return SUITES[name]
+    except KeyError:
+        raise ConfigError(f"unknown suite {name!r}; known: {', '.join(SUITES)}") from None
+
+
+def expand(suite: Suite | str, tuners: list[str] | None = None, seeds: int | None = None,
+           budget: int | None = None, parametrization: str | None = None,
+           interface: str | None = None, scenario: str = "default") -> list[JobSpec]:
+    """All jobs of a suite: entries x tuners x seeds (seeds are 0..seeds-1)."""
+    s = get_suite(suite) if isinstance(suite, str) else suite
+    tuners = list(tuners) if tuners else list(s.tuners)
+    n_seeds = s.seeds if seeds is None else seeds
+    n_budget = s.budget if budget is None else budget
+    if n_seeds < 1:
+        raise ConfigError(f"--seeds must be at least 1, got {n_seeds}")
+    if n_budget < 1:
+        raise ConfigError(f"--budget must be at least 1 plant run, got {n_budget}")
+    if len(set(tuners)) != len(tuners):
+        raise ConfigError(f"tuner listed twice: {','.join(tuners)}")
+    jobs = []
+    for e in s.entries:
+        for tuner in tuners:
+            for seed in range(n_seeds):
+                jobs.append(JobSpec(suite=s.name, task=e.task, tuner=tuner, seed=seed,
+                                    budget=n_budget, objective=e.objective,
+                                    parametrization=parametrization,
+                                    interface=interface or e.interface, heldout=e.heldout,
+                                    fallback=tuple(sorted(e.fallback.items())),
+                                    scenario=scenario))
+    return jobs
