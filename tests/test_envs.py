@@ -1,0 +1,189 @@
+"""Gymnasium environments: API conformance, exactness against the CLI, faults, determinism."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import warnings
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import ffgym  # noqa: F401  (registers the ids)
+from ffgym.cell import RobotCell
+from ffgym.envs import ENV_IDS, FAULT_PENALTY
+from ffgym.errors import ConfigError
+from ffgym.metrics import all_metrics
+
+ZERO48 = np.zeros(48, np.float32)
+
+
+def test_ids_registered_on_import() -> None:
+    ids = {k for k in gym.registry if k.startswith("ffgym/")}
+    assert ids == set(ENV_IDS) == {"ffgym/LinearPath-v0", "ffgym/CircularPath-v0",
+                                   "ffgym/PathTuning-v0", "ffgym/PathTuningILC-v0"}
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_check_env_gymnasium_and_sb3(env_id: str) -> None:
+    from gymnasium.utils.env_checker import check_env
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    env = gym.make(env_id)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a checker warning is a failure
+        check_env(env.unwrapped)
+        sb3_check_env(env.unwrapped, warn=True)
+    env.close()
+
+
+def test_make_vec_async() -> None:
+    envs = gym.make_vec("ffgym/LinearPath-v0", num_envs=2, vectorization_mode="async")
+    try:
+        obs, _ = envs.reset(seed=[1, 2])
+        assert obs.shape == (2, 24) and obs.dtype == np.float32
+        obs, rew, term, trunc, info = envs.step(np.zeros((2, 24), np.float32))
+        assert term.all() and not trunc.any() and np.all(np.isfinite(rew))
+        assert rew[0] != rew[1]  # different seeds -> different noise
+        assert info["noise_seed"][0] != info["noise_seed"][1]
+    finally:
+        envs.close()
+
+
+def test_zero_action_is_the_standard_controller_cli() -> None:
+    env = gym.make("ffgym/LinearPath-v0")
+    env.reset(seed=11)
+    _, reward, *_, info = env.step(np.zeros(24, np.float32))
+    seed = info["noise_seed"]
+    std = all_metrics(RobotCell.make("linear").run("standard", seed=seed))
+    for k, v in std.items():
+        assert info[k] == v, k
+    assert reward == -std["rmse"]
+    # and exactly what the CLI prints for that seed
+    out = subprocess.run([sys.executable, "-m", "ffgym.cli", "run", "linear", "--controller",
+                          "standard", "--seed", str(seed), "--json"], capture_output=True, text=True,
+                         check=True)
+    cli = json.loads(out.stdout)
+    # JSON floats round-trip exactly: the same numbers, bit for bit
+    for k in ("rmse", "joint_rmse_mrad", "path_max_mm", "cart_mean_mm", "contour_max_mm"):
+        assert cli[k] == info[k], k
+
+
+@pytest.mark.parametrize("kw", [dict(task="lange-path1", parametrization="fir"),
+                                dict(task="circle-h40-0.6", parametrization="precomp")])
+def test_zero_action_standard_other_interfaces(kw: dict) -> None:
+    env = gym.make("ffgym/PathTuning-v0", **kw)
+    env.reset(seed=5)
+    _, _, _, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+    std = all_metrics(RobotCell.make(kw["task"]).run("standard", seed=info["noise_seed"]))
+    assert info["path_max_mm"] == std["path_max_mm"] and info["rmse"] == std["rmse"]
+
+
+def test_nan_and_inf_actions_raise_naming_entries() -> None:
+    env = gym.make("ffgym/LinearPath-v0").unwrapped
+    env.reset(seed=0)
+    a = np.zeros(24, np.float32)
+    a[3], a[17] = np.nan, np.inf
+    with pytest.raises(ValueError, match=r"3 \(u3_j1\) = nan.*17 \(u1_j5\) = inf"):
+        env.step(a)
+    with pytest.raises(ValueError, match="24 entries"):
+        env.step(np.zeros(5, np.float32))
+
+
+def test_out_of_bounds_action_is_clipped_and_flagged() -> None:
+    env = gym.make("ffgym/LinearPath-v0").unwrapped
+    env.reset(seed=0)
+    a = np.zeros(24, np.float32)
+    a[1] = 3.0  # u1_j1, far past +1
+    *_, info = env.step(a)
+    p = env.slots[0].param
+    assert info["action_clipped"] is True
+    assert info["params"][1] == p.high[1] and np.all(info["params"][2:] == p.default[2:])
+    env.reset(seed=0)
+    *_, info = env.step(np.zeros(24, np.float32))
+    assert info["action_clipped"] is False
+
+
+def test_diverging_action_gives_finite_penalty_and_fault() -> None:
+    env = gym.make("ffgym/PathTuning-v0", task="linear", parametrization_kwargs={"bound": 50.0})
+    env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(np.ones(48, np.float32))
+    assert reward == -FAULT_PENALTY and np.isfinite(reward)
+    assert terminated and not truncated
+    assert info["faulted"] and "following error" in info["fault"]
+    assert env.observation_space.contains(obs)
+
+
+def test_seeded_determinism_and_fresh_noise() -> None:
+    rng = np.random.default_rng(0)
+    actions = [rng.uniform(-0.5, 0.5, 48).astype(np.float32) for _ in range(2)]
+    results = []
+    for _ in range(2):
+        env = gym.make("ffgym/PathTuningILC-v0", n_trials=2)
+        obs0, _ = env.reset(seed=123)
+        trace = [obs0]
+        for a in actions:
+            obs, r, term, trunc, info = env.step(a)
+            trace += [obs, np.array([r])]
+        assert term  # K = 2 trials done
+        results.append(trace)
+    for x, y in zip(*results):
+        np.testing.assert_array_equal(x, y)
+    r1, r2 = results[0][2][0], results[0][4][0]
+    assert r1 != r2  # different actions and fresh noise per trial
+    # the second observation carries the first trial's errors
+    env = gym.make("ffgym/PathTuningILC-v0", n_trials=2).unwrapped
+    names = env.observation_names
+    o = results[0][1]
+    assert o[names.index("trial_fraction")] == 0.5
+    assert o[names.index("prev_rmse_j1_mrad")] > 0.1
+    np.testing.assert_allclose(o[names.index("prev_action_0"):], actions[0], rtol=1e-6)
+    assert np.all(results[0][0][24:] == 0)
+
+
+def test_task_list_sampled_with_np_random_and_options() -> None:
+    env = gym.make("ffgym/PathTuning-v0", task=["linear", "circle"]).unwrapped
+    seen = {env.reset(seed=s)[1]["task"] for s in range(8)}
+    assert seen == {"linear", "circle"}
+    a = [env.reset(seed=s)[1]["task"] for s in range(8)]
+    assert a == [env.reset(seed=s)[1]["task"] for s in range(8)]
+    obs, info = env.reset(options={"task": "circle"})
+    assert info["task"] == "circle" and obs[1] == 1.0  # kind_circle
+    with pytest.raises(ConfigError, match="interfaces"):
+        gym.make("ffgym/PathTuning-v0", task=["linear", "lange-path1"])
+    with pytest.raises(ConfigError, match="different size"):
+        gym.make("ffgym/PathTuning-v0", task=["linear", "circle"], parametrization="sequence")
+    with pytest.raises(ConfigError, match="unknown objective"):
+        gym.make("ffgym/LinearPath-v0", objective="nope")
+
+
+def test_objective_record_and_render() -> None:
+    env = gym.make("ffgym/CircularPath-v0", objective="max_path_error", record=True,
+                   render_mode="rgb_array")
+    env.reset(seed=0)
+    blank = env.render()
+    assert blank.dtype == np.uint8 and blank.ndim == 3
+    _, reward, *_, info = env.step(np.zeros(24, np.float32))
+    assert reward == -info["path_max_mm"] and info["record"].fault is None
+    img = env.render()
+    assert img.dtype == np.uint8 and img.shape[2] == 3 and img.std() > 0
+
+
+def test_ppo_smoke_64_steps() -> None:
+    from stable_baselines3 import PPO
+
+    env = gym.make("ffgym/LinearPath-v0")
+    model = PPO("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=64)
+    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
+    assert action.shape == (24,) and np.all(np.isfinite(action))
+
+
+def test_measure_env_overhead_keys() -> None:
+    from ffgym.envs.perf import measure_env_overhead
+
+    r = measure_env_overhead(n=2)
+    assert set(r) == {"env_steps_per_s", "bare_runs_per_s", "overhead_pct"}
+    assert r["env_steps_per_s"] > 0 and r["bare_runs_per_s"] > 0
