@@ -67,8 +67,21 @@ class TuningContext:
         return self.cell.nominal
 
     def parametrization_for(self, cell: RobotCell, base: FeedforwardSignals | None = None) -> Parametrization:
-        return make_parametrization(self.parametrization.name, cell.reference, cell.nominal,
-                                    cell.interface, base)
+        return parametrization_for_cell(self.parametrization.name, cell, base)
+
+
+def parametrization_for_cell(name: str, cell: RobotCell, base: FeedforwardSignals | None = None,
+                             **kwargs: object) -> Parametrization:
+    """Build a parametrisation on a cell; those that count in interpolation cycles (``fir``,
+    ``sequence``, ``bspline``) get the cell's controller."""
+    import inspect
+
+    from ffgym.parametrizations import parametrization_class
+
+    cls = parametrization_class(name)
+    if "controller" in inspect.signature(cls.__init__).parameters and "ipo_dt" not in kwargs:
+        kwargs.setdefault("controller", cell.controller)
+    return make_parametrization(name, cell.reference, cell.nominal, cell.interface, base, **kwargs)
 
 
 class Tuner(ABC):
