@@ -1,0 +1,210 @@
+"""``ffgym reproduce lange``: the second paper's Table 1 (and Fig. 5-7) on the simulated robot.
+
+Section 4's experiment: a universal FIR controller trained on ``lange-path2``; adapted
+controllers trained on from it on ``lange-path1`` (four variants, the paper's stage order);
+the learned commands of ``lange-path1`` executed directly (four variants). Every plant run of a
+tuner is a counted trial (``runs_used``); evaluations use fresh noise seeds (not counted).
+Path errors are ``path_rms_mm`` and ``path_max_mm`` (perpendicular to the motion).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+import numpy as np
+
+from baselines.base import Tuner, TuningContext
+from baselines.lange.tuner import STAGES, LangeAdapted, LangeCommands, LangeUniversal
+from ffgym.cell import RobotCell
+from ffgym.errors import FFGymError
+from ffgym.metrics import path_max_mm, path_rms_mm
+from ffgym.parametrizations import make_parametrization
+from ffgym.record import FeedforwardSignals, RunRecord
+
+PATH1, PATH2 = "lange-path1", "lange-path2"
+VARIANTS = tuple(STAGES)  # rms-joint, max-joint, rms-path, max-path
+
+#: Table 1 of the paper (mm): path 1 rms, max, path 2 rms, max
+PAPER: dict[str, tuple[float, float, float | None, float | None]] = {
+    "standard": (0.806, 5.369, 1.804, 2.451),
+    "universal": (0.180, 1.365, 0.176, 0.527),
+    "adapted-rms-joint": (0.162, 0.808, 0.252, 0.729),
+    "adapted-max-joint": (0.163, 0.720, 0.312, 0.677),
+    "adapted-rms-path": (0.140, 0.725, 0.293, 0.637),
+    "adapted-max-path": (0.140, 0.617, 0.290, 0.680),
+    "commands-rms-joint": (0.066, 0.319, None, None),
+    "commands-max-joint": (0.073, 0.241, None, None),
+    "commands-rms-path": (0.044, 0.184, None, None),
+    "commands-max-path": (0.044, 0.120, None, None),
+}
+
+
+def _seed(base: int, stream: int, index: int) -> int:
+    return int(np.random.SeedSequence([int(base), int(stream), int(index)]).generate_state(1)[0])
+
+
+class _Harness:
+    """The harness loop of :mod:`benchmarks.harness` for tuners that hand results on (the
+    universal controller): every trial is executed on the plant and counted here."""
+
+    def __init__(self, scenario: str, seed: int, budget: int) -> None:
+        self.scenario, self.seed, self.budget = scenario, seed, budget
+        self.cells: dict[str, RobotCell] = {}
+        self.runs = 0
+
+    def cell(self, task: str) -> RobotCell:
+        if task not in self.cells:
+            self.cells[task] = RobotCell.make(task, self.scenario)
+        return self.cells[task]
+
+    def drive(self, tuner: Tuner, task: str) -> Tuner:
+        cell = self.cell(task)
+        param = make_parametrization("sequence", cell.reference, cell.nominal, cell.interface,
+                                     controller=cell.controller)
+        ctx = TuningContext(cell=cell, parametrization=param, objective="max_path_error",
+                            budget=self.budget, seed=_seed(self.seed, 2, self.runs),
+                            make_cell=self.cell)
+        tuner.setup(ctx)
+        used = 0
+        while used < self.budget and not tuner.done():
+            trial = tuner.ask()
+            tcell = self.cell(trial.task or task)
+            assert trial.signals is not None
+            rec = tcell.run(trial.signals, seed=_seed(self.seed, 0, self.runs))
+            used += 1
+            self.runs += 1
+            tuner.tell(trial, rec, path_max_mm(rec))
+        return tuner
+
+    def evaluate(self, task: str, ff: FeedforwardSignals | str, index: int) -> RunRecord:
+        return self.cell(task).run(ff, seed=_seed(self.seed, 1, index))
+
+
+def reproduce(scenario: str = "default", seed: int = 0, budget: int = 60,
+              stage_runs: int = 8) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
+    """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots)."""
+    h = _Harness(scenario, seed, budget)
+    rows: list[dict[str, Any]] = []
+    recs: dict[str, RunRecord] = {}
+
+    def row(name: str, ff1: FeedforwardSignals | str, ff2: FeedforwardSignals | str | None) -> None:
+        r1 = h.evaluate(PATH1, ff1, 0)
+        recs[name] = r1
+        r2 = h.evaluate(PATH2, ff2, 1) if ff2 is not None else None
+        p = PAPER[name]
+        rows.append({"controller": name,
+                     "path1_rms_mm": path_rms_mm(r1), "path1_max_mm": path_max_mm(r1),
+                     "path2_rms_mm": path_rms_mm(r2) if r2 else None,
+                     "path2_max_mm": path_max_mm(r2) if r2 else None,
+                     "paper_path1_rms_mm": p[0], "paper_path1_max_mm": p[1],
+                     "paper_path2_rms_mm": p[2], "paper_path2_max_mm": p[3],
+                     "fault": r1.fault or (r2.fault if r2 else None)})
+
+    row("standard", "standard", "standard")
+    uni = h.drive(LangeUniversal(stage_runs=stage_runs), PATH2)
+    assert isinstance(uni, LangeUniversal)
+    row("universal", uni.feedforward(h.cell(PATH1)), uni.feedforward(h.cell(PATH2)))
+    trained = uni.universal()
+    for v in VARIANTS:
+        ad = h.drive(LangeAdapted(v, universal=trained, stage_runs=stage_runs), PATH1)
+        row(f"adapted-{v}", ad.feedforward(h.cell(PATH1)), ad.feedforward(h.cell(PATH2)))
+    # the learned commands reuse the identified coarse model (Fig. 3: one model, two learners)
+    for v in VARIANTS:
+        cm = h.drive(LangeCommands(v, model=trained.model, stage_runs=stage_runs), PATH1)
+        row(f"commands-{v}", cm.feedforward(h.cell(PATH1)), None)
+    return rows, h.runs, recs
+
+
+def _fmt(x: float | None) -> str:
+    return "    -" if x is None else f"{x:6.3f}"
+
+
+def table(rows: list[dict[str, Any]]) -> str:
+    head = (f"{'controller':20s} | {'path 1 rms':>17s} | {'path 1 max':>17s} | "
+            f"{'path 2 rms':>17s} | {'path 2 max':>17s}\n{'':20s} | "
+            + " | ".join(["   ours   paper"] * 4).replace("   ours", "  ours ") + "   (mm)")
+    lines = [head]
+    for r in rows:
+        cells = []
+        for key in ("path1_rms_mm", "path1_max_mm", "path2_rms_mm", "path2_max_mm"):
+            cells.append(f"{_fmt(r[key])}  {_fmt(r['paper_' + key])}")
+        lines.append(f"{r['controller']:20s} | " + " | ".join(f"{c:>17s}" for c in cells))
+    return "\n".join(lines)
+
+
+def plot(recs: dict[str, RunRecord], out: Path) -> list[Path]:
+    """XY plots of the critical part of path 1 (its circle) like the paper's Fig. 5-7, with the
+    path error magnified."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out.mkdir(parents=True, exist_ok=True)
+    figs = {"fig5_standard.png": ("standard",),
+            "fig6_feedforward.png": ("universal", "adapted-max-path"),
+            "fig7_commands.png": ("commands-rms-joint", "commands-max-path")}
+    ref = recs["standard"].reference
+    # the critical part: the circle (points beyond x = 0.93 m, i.e. the loop of path 1)
+    sel = ref.tcp[:, 0] > 0.93
+    geo = ref.geometry[ref.geometry[:, 0] > 0.93]
+    paths = []
+    for fname, names in figs.items():
+        fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
+        mag = 50.0 if fname == "fig5_standard.png" else 200.0
+        ax.plot(geo[:, 0] * 1e3, geo[:, 1] * 1e3, "k-", lw=1.0, label="desired")
+        for name, marker in zip(names, ("*", "o")):
+            r = recs[name]
+            e = r.tcp - r.tcp_d
+            t = r.tangent
+            e_p = e - np.einsum("ij,ij->i", e, t)[:, None] * t  # path error only
+            p = (r.tcp_d + mag * e_p)[sel[: r.n_samples]][::12] * 1e3
+            ax.plot(p[:, 0], p[:, 1], marker, ms=4, mfc="none",
+                    label=f"{name} (path error x{mag:g}, max {path_max_mm(r):.2f} mm)")
+        ax.set_aspect("equal")
+        ax.set_xlabel("x (mm)")
+        ax.set_ylabel("y (mm)")
+        ax.set_title(f"lange-path1, critical part ({fname.split('_')[0]} of the paper)")
+        ax.legend(fontsize=7, loc="lower left")
+        fig.savefig(out / fname, dpi=110)
+        plt.close(fig)
+        paths.append(out / fname)
+    return paths
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="ffgym reproduce lange",
+                                 description="Second paper (Lange & Hirzinger), Table 1 and Fig. 5-7")
+    ap.add_argument("--json", action="store_true", help="print the rows as JSON")
+    ap.add_argument("--plot", metavar="DIR", help="write the XY plots of path 1 (Fig. 5-7)")
+    ap.add_argument("--scenario", default="default")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--stage-runs", type=int, default=8, help="cap on the runs of one learning stage")
+    args = ap.parse_args(list(argv) if argv is not None else None)
+    try:
+        if args.stage_runs < 1:
+            raise FFGymError("--stage-runs must be at least 1")
+        t0 = time.perf_counter()
+        rows, runs, recs = reproduce(args.scenario, args.seed, stage_runs=args.stage_runs)
+        wall = time.perf_counter() - t0
+        if args.json:
+            print(json.dumps({"rows": rows, "runs_used": runs, "wall_s": round(wall, 1)}, indent=1))
+        else:
+            print(table(rows))
+            print(f"\nplant runs used by the tuners: {runs}; wall time {wall:.0f} s")
+        if args.plot:
+            for p in plot(recs, Path(args.plot)):
+                print(f"wrote {p}", file=sys.stderr if args.json else sys.stdout)
+    except FFGymError as e:
+        print(f"ffgym reproduce lange: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
