@@ -188,8 +188,11 @@ class XGBoostILC(Tuner):
     def _tell_torque(self, trial: Trial, err: float) -> None:
         k = sum(s.stage == "torque" for s in self.steps)
         improved = err < self._best_rmse * (1.0 - self.torque_tol)
-        if err < self._best_rmse:
-            self._best_rmse, self._best_tau = err, trial.info["tau_ff"]
+        # the paper keeps the hybrid-model feedforward (Eq. 2) unless it made tracking worse:
+        # accept it when the measured RMSE is within torque_tol of the best so far
+        if err <= self._best_rmse * (1.0 + self.torque_tol):
+            self._best_rmse = min(err, self._best_rmse)
+            self._best_tau = trial.info["tau_ff"]
             self._best_record = self.steps[-1].record
         if improved and k < self.max_torque_iter:
             # the run is training data for the next torque iteration (pair with its predecessor)
