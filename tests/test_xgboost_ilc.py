@@ -1,0 +1,134 @@
+"""xgboost-ilc baseline (first paper): residual model, Eq. 18 ILC, tuner end to end."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("xgboost", reason="xgboost not installed (pip install xgboost-cpu scikit-learn)")
+
+from baselines.base import TuningContext  # noqa: E402
+from baselines.registry import tuner_class  # noqa: E402
+from baselines.xgboost_ilc.ilc import lstsq_step, loop_filter  # noqa: E402
+from baselines.xgboost_ilc.reproduce import main as reproduce_main  # noqa: E402
+from baselines.xgboost_ilc.residual import HybridTorqueModel, XGBParams, training_sample  # noqa: E402
+from baselines.xgboost_ilc.tuner import XGBoostILC, measured_rmse  # noqa: E402
+from ffgym.cell import RobotCell  # noqa: E402
+from ffgym.errors import ConfigError, FFGymError  # noqa: E402
+from ffgym.metrics import rmse  # noqa: E402
+from ffgym.parametrizations import make_parametrization  # noqa: E402
+from ffgym.paths import custom_task, line  # noqa: E402
+
+FEW_TREES = 40
+
+
+def short_line():
+    return custom_task(line((1.0, -0.25, 0.6), (1.0, 0.25, 0.6)), speed=1.0, name="short-line",
+                       kind="line", size=0.5, settle=0.2)
+
+
+@pytest.fixture(scope="module")
+def cell() -> RobotCell:
+    return RobotCell.make(short_line())
+
+
+def _tune(cell: RobotCell, seed: int = 0, **kw):
+    par = make_parametrization("vff-poly", cell.reference, cell.nominal, cell.interface)
+    ctx = TuningContext(cell, par, "rmse", 12, seed, lambda n: RobotCell.make(n))
+    tuner = XGBoostILC(n_estimators=FEW_TREES, **kw)
+    tuner.setup(ctx)
+    trials = []
+    for i in range(12):
+        if tuner.done():
+            break
+        tr = tuner.ask()
+        rec = cell.run(tr.signals, seed=seed * 1000 + i)
+        tuner.tell(tr, rec, rmse(rec))
+        trials.append(tr)
+    return tuner, trials
+
+
+def test_registered() -> None:
+    assert tuner_class("xgboost-ilc") is XGBoostILC
+
+
+def test_lstsq_step_recovers_coefficients() -> None:
+    t = np.linspace(0, 1, 500)
+    J = np.stack([np.sin(3 * t), np.cos(5 * t), t**2, np.exp(t)], axis=1)
+    c = np.array([0.3, -1.2, 2.0, 0.01])
+    np.testing.assert_allclose(lstsq_step(J, J @ c, ridge=0.0), c, rtol=1e-8, atol=1e-10)
+
+
+def test_loop_filter_dc_gain_is_one_over_kp() -> None:
+    # a constant velocity deficit dv leaves a steady position error dv / K_p
+    y = loop_filter(np.ones((4000, 1)), 1e-3, kp=15.0, wv=60.0)
+    assert y[-1, 0] == pytest.approx(1 / 15.0, rel=1e-3)
+
+
+def test_residual_model_beats_nominal_on_held_out_run(cell: RobotCell) -> None:
+    nom = cell.nominal
+    runs = [cell.run("model", seed=s) for s in (1, 2, 3)]
+    m = HybridTorqueModel(params=XGBParams(n_estimators=FEW_TREES))
+    m.fit([training_sample(runs[1], nom, runs[0])])
+    assert len(m.train_s_per_joint) == 6 and m.n_train == runs[1].n_samples
+    r1, r2 = m.evaluate(runs[2], nom, runs[1])  # fresh noise, not trained on
+    assert all(h < 0.5 * b for b, h in zip(r1, r2)), (r1, r2)
+    tau, th = m.feedforward(cell.reference, nom, runs[2].tau_joint_meas)
+    assert tau.shape == th.shape == cell.reference.q.shape and np.all(np.isfinite(tau))
+    assert 0 < m.predict_us_per_sample < 1e3
+
+
+def test_tuner_end_to_end(cell: RobotCell) -> None:
+    tuner, trials = _tune(cell)
+    assert tuner.done()
+    purposes = [t.purpose for t in trials]
+    assert purposes[:3] == ["identify"] * 3 and set(purposes[3:]) == {"tune"}
+    it = tuner.iterations()
+    assert 1 <= it["torque"] <= 2 and 1 <= it["vff"] <= 2
+    assert tuner.table2 is not None and all(p > 0 for p in tuner.table2.reduction_pct)
+    before = tuner.steps[0].measured_rmse_mrad
+    final = cell.run(tuner.feedforward(cell), seed=777)
+    assert final.fault is None
+    assert measured_rmse(final) < 0.5 * before
+    # the learned parameters differ from unity vff and the tau_ff is the learned one
+    assert not np.allclose(tuner.best(), np.tile([0, 1, 0, 0], 6))
+    # another path: the general residual model + the same vff-poly parameters
+    other = RobotCell.make(custom_task(line((1.0, 0.0, 0.5), (1.0, 0.3, 0.7)), speed=0.8,
+                                       name="other-line", settle=0.2))
+    sig = tuner.feedforward(other)
+    assert sig.tau_ff.shape == other.reference.q.shape and np.all(np.isfinite(sig.tau_ff))
+
+
+def test_seeded_campaign_is_bit_for_bit(cell: RobotCell) -> None:
+    a, _ = _tune(cell, seed=3, max_vff_iter=1, max_torque_iter=1)
+    b, _ = _tune(cell, seed=3, max_vff_iter=1, max_torque_iter=1)
+    assert np.array_equal(a.best(), b.best())
+    assert np.array_equal(a.best_tau_ff, b.best_tau_ff)
+    assert [s.measured_rmse_mrad for s in a.steps] == [s.measured_rmse_mrad for s in b.steps]
+
+
+def test_rejects_position_interface() -> None:
+    c = RobotCell.make(short_line(), interface="position")
+    ctx = TuningContext(c, None, "rmse", 5, 0, lambda n: RobotCell.make(n))  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="'position' interface"):
+        XGBoostILC().setup(ctx)
+    with pytest.raises(ConfigError):
+        XGBoostILC(n_data=1)
+
+
+def test_reproduce_cli_errors() -> None:
+    with pytest.raises(FFGymError):
+        reproduce_main(["--trees", "0"])
+    with pytest.raises(FFGymError):
+        reproduce_main(["--jacobian", "nope"])
+
+
+@pytest.mark.slow
+def test_reproduce_meets_paper_claims() -> None:
+    from baselines.xgboost_ilc.reproduce import reproduce
+
+    r = reproduce(seed=0)
+    assert min(r["torque_residual_reduction_pct"]) >= 77
+    assert min(r["joint_rmse_reduction_pct_linear"]) >= 60
+    assert min(r["joint_rmse_reduction_pct_circle"]) >= 20
+    assert r["iterations_linear"]["total"] <= 4 and r["iterations_circle"]["total"] <= 4
