@@ -105,9 +105,10 @@ def _ratio(a: float, b: float) -> str:
 
 
 def _text(cases: list[dict[str, Any]], joint: dict[str, Any], tuner: PreCompensation,
-          runs: int, wall: float) -> str:
+          runs: int, wall: float, scenario: str, n_eval: int) -> str:
     rep = tuner.report()
-    lines = ["Trajectory pre-compensation (third paper), default noise, mean over the evaluation seeds",
+    lines = [f"Trajectory pre-compensation (third paper), scenario {scenario}, mean over {n_eval} "
+             "fresh noise seed(s)",
              f"tuned on {REFERENCE}: {runs} plant runs ({rep['runs']['excite']} excitation, "
              f"{rep['runs']['tune']} averaged executions), {wall:.0f} s", ""]
     lines.append("Tables 2-3: Cartesian deviation d (mm)       ours                       paper")
@@ -167,7 +168,7 @@ def main(argv: list[str] | None = None) -> int:
                    "scenario": args.scenario, "seed": args.seed}, sys.stdout, indent=2)
         print()
     else:
-        print(_text(cases, joint, tuner, runs, wall))
+        print(_text(cases, joint, tuner, runs, wall, args.scenario, args.n_eval))
     return 0
 
 

@@ -31,6 +31,7 @@ from baselines.precomp.method import (ControllerModel, average_records, fit_scal
 from ffgym.cell import RobotCell
 from ffgym.errors import ConfigError
 from ffgym.feedforward import for_interface
+from ffgym.parametrizations.precomp import PreComp
 from ffgym.record import FeedforwardSignals, RunRecord
 
 
@@ -86,7 +87,9 @@ class PreCompensation(Tuner):
         if ctx.budget < 1:
             raise ConfigError("pre-compensation needs a budget of at least one run")
         cfg = self.config
-        self.n_excite = min(cfg.n_excite, max(1, ctx.budget - 1))
+        # keep at least one run for tuning when tuning is asked for and the budget allows
+        keep = 1 if (cfg.n_tune > 0 and ctx.budget > 1) else 0
+        self.n_excite = min(cfg.n_excite, ctx.budget - keep)
         self.n_tune = max(0, min(cfg.n_tune, ctx.budget - self.n_excite))
         self.excite: list[RunRecord] = []
         self.tune: list[RunRecord] = []
@@ -166,7 +169,7 @@ class PreCompensation(Tuner):
             return np.zeros(2 * n + 1)  # nothing identified yet: the standard controller
         return self._params.copy()
 
-    def _parametrization(self, cell: RobotCell, delta: float):
+    def _parametrization(self, cell: RobotCell, delta: float) -> PreComp:
         assert self.model is not None
         return precomp_signals(cell.reference, cell.nominal, cell.interface, self.model, delta)
 
