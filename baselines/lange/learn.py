@@ -63,10 +63,20 @@ class LangeConfig:
     fir_prior: float = 0.3
     stage_runs: int = 8  # cap on the runs of one learning stage
     patience: int = 2  # a stage ends after this many runs without improvement
+    # Eq. 6 couplings: "wrist" (the paper's: motor 5 from 4, motor 6 from 4 and 5) or "all"
+    # (every motor from every other one, for robots whose arm axes are coupled too)
+    couplings: str = "wrist"
+
+    def coupling_pairs(self, n: int) -> tuple[tuple[int, int], ...]:
+        if self.couplings == "wrist":
+            return ((5, 4), (6, 4), (6, 5)) if n >= 6 else ()
+        return tuple((j, j1) for j in range(1, n + 1) for j1 in range(1, n + 1) if j != j1)
 
     def __post_init__(self) -> None:
         if self.n_g < 1 or self.n_d < 1 or self.excitation_runs < 2 or self.stage_runs < 1:
             raise ConfigError("lange: n_g, n_d, stage_runs >= 1 and excitation_runs >= 2 required")
+        if self.couplings not in ("wrist", "all"):
+            raise ConfigError(f"lange: couplings must be 'wrist' or 'all', got {self.couplings!r}")
 
 
 # --------------------------------------------------------------------------- frames

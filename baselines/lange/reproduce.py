@@ -86,7 +86,7 @@ class _Harness:
 
 
 def reproduce(scenario: str = "default", seed: int = 0, budget: int = 60,
-              stage_runs: int = 8) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
+              stage_runs: int = 8, couplings: str = "wrist") -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
     """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots)."""
     h = _Harness(scenario, seed, budget)
     rows: list[dict[str, Any]] = []
@@ -106,12 +106,12 @@ def reproduce(scenario: str = "default", seed: int = 0, budget: int = 60,
                      "fault": r1.fault or (r2.fault if r2 else None)})
 
     row("standard", "standard", "standard")
-    uni = h.drive(LangeUniversal(stage_runs=stage_runs), PATH2)
+    uni = h.drive(LangeUniversal(stage_runs=stage_runs, couplings=couplings), PATH2)
     assert isinstance(uni, LangeUniversal)
     row("universal", uni.feedforward(h.cell(PATH1)), uni.feedforward(h.cell(PATH2)))
     trained = uni.universal()
     for v in VARIANTS:
-        ad = h.drive(LangeAdapted(v, universal=trained, stage_runs=stage_runs), PATH1)
+        ad = h.drive(LangeAdapted(v, universal=trained, stage_runs=stage_runs, couplings=couplings), PATH1)
         row(f"adapted-{v}", ad.feedforward(h.cell(PATH1)), ad.feedforward(h.cell(PATH2)))
     # the learned commands reuse the identified coarse model (Fig. 3: one model, two learners)
     for v in VARIANTS:
@@ -185,12 +185,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--scenario", default="default")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--stage-runs", type=int, default=8, help="cap on the runs of one learning stage")
+    ap.add_argument("--couplings", choices=("wrist", "all"), default="wrist",
+                    help="Eq. 6 couplings of the FIR controllers: the paper's wrist terms, or all")
     args = ap.parse_args(list(argv) if argv is not None else None)
     try:
         if args.stage_runs < 1:
             raise FFGymError("--stage-runs must be at least 1")
         t0 = time.perf_counter()
-        rows, runs, recs = reproduce(args.scenario, args.seed, stage_runs=args.stage_runs)
+        rows, runs, recs = reproduce(args.scenario, args.seed, stage_runs=args.stage_runs,
+                                       couplings=args.couplings)
         wall = time.perf_counter() - t0
         if args.json:
             print(json.dumps({"rows": rows, "runs_used": runs, "wall_s": round(wall, 1)}, indent=1))

@@ -34,7 +34,6 @@ from baselines.lange.learn import (CRITERIA, Criterion, FIRTrainer, LangeConfig,
 from ffgym.cell import RobotCell
 from ffgym.errors import ConfigError
 from ffgym.parametrizations import make_parametrization
-from ffgym.parametrizations.fir import WRIST_COUPLINGS
 from ffgym.record import FeedforwardSignals, RunRecord
 
 #: learning stages of each variant (Section 4: "minimizing the mean joint errors, the mean path
@@ -154,10 +153,13 @@ class _LangeFIR(_Lange):
         self.params: np.ndarray | None = None
         self.model: ImpulseModel | None = None
 
+    def _couplings(self, cell: RobotCell) -> tuple[tuple[int, int], ...]:
+        return self.cfg.coupling_pairs(cell.reference.n_joints)
+
     def _fir(self, cell: RobotCell):  # noqa: ANN202 - the fir parametrisation
         # learned weights may exceed the default box, which is meant for black-box search
         return make_parametrization("fir", cell.reference, cell.nominal, cell.interface,
-                                    n_d=self.cfg.n_d, n_c=self.cfg.n_c, couplings=WRIST_COUPLINGS,
+                                    n_d=self.cfg.n_d, n_c=self.cfg.n_c, couplings=self._couplings(cell),
                                     controller=cell.controller, rd_bound=1e3, rc_bound=1e3)
 
     def _train(self, task: str | None, params: np.ndarray, stages: tuple[Criterion, ...]
@@ -165,7 +167,7 @@ class _LangeFIR(_Lange):
         cell = self._cell(task)
         frame = MotorFrame(cell)
         fir = self._fir(cell)
-        trainer = FIRTrainer(frame, self.cfg.n_d, self.cfg.n_c, WRIST_COUPLINGS)
+        trainer = FIRTrainer(frame, self.cfg.n_d, self.cfg.n_c, self._couplings(cell))
         model = self.model
         assert model is not None
 
@@ -200,8 +202,7 @@ class LangeUniversal(_LangeFIR):
 
     def _program(self) -> Program:
         self.model = yield from self._identify(None)
-        p0 = np.zeros(FIRTrainer(MotorFrame(self.ctx.cell), self.cfg.n_d, self.cfg.n_c,
-                                 WRIST_COUPLINGS).dim)
+        p0 = np.zeros(self._fir(self.ctx.cell).dim)
         self.params = p0
         self.params = yield from self._train(None, p0, ("rms-joint",))
 
