@@ -171,14 +171,17 @@ def test_objective_record_and_render() -> None:
     assert img.dtype == np.uint8 and img.shape[2] == 3 and img.std() > 0
 
 
-def test_ppo_smoke_64_steps() -> None:
-    from stable_baselines3 import PPO
+def test_ppo_smoke_64_steps_docs_example() -> None:
+    """The SB3 example of docs/envs.md runs as written (PPO, 64 steps on LinearPath-v0)."""
+    from pathlib import Path
 
-    env = gym.make("ffgym/LinearPath-v0")
-    model = PPO("MlpPolicy", env, n_steps=32, batch_size=16, n_epochs=1, seed=0, device="cpu")
-    model.learn(total_timesteps=64)
-    action, _ = model.predict(env.reset(seed=0)[0], deterministic=True)
-    assert action.shape == (24,) and np.all(np.isfinite(action))
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "envs.md").read_text()
+    code = doc.split("```python\n", 1)[1].split("```", 1)[0]
+    assert "PPO" in code and "total_timesteps=64" in code and len(code.strip().splitlines()) <= 10
+    ns: dict = {}
+    exec(compile(code, "docs/envs.md", "exec"), ns)
+    assert ns["model"].num_timesteps == 64
+    assert ns["terminated"] and np.isfinite(ns["reward"]) and ns["info"]["fault"] is None
 
 
 def test_measure_env_overhead_keys() -> None:

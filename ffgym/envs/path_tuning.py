@@ -41,19 +41,19 @@ class PathTuningEnv(gym.Env):
     **Observation** ``Box(0, high, (24,), float32)``, the task descriptor (what a user knows
     before running; constant within an episode):
 
-    =====  ===========================  ======  ==============================
-    index  name                         unit    note
-    =====  ===========================  ======  ==============================
-    0-3    kind_{line,circle,poly...}   \\-     one-hot: line, circle, polyline, composite
-    4-6    plane_{horizontal,...}       \\-     one-hot: horizontal, vertical, other
-    7      size_m                       m       length / diameter / extent
-    8      speed_m_s                    m/s     programmed path speed
-    9      payload_kg                   kg      nominal payload (datasheet)
-    10     duration_s                   s       run length incl. lead and tail
-    11     ipo_dt_s                     s       controller interpolation cycle
-    12-17  peak_qd_j1..6                rad/s   max abs desired joint speed
-    18-23  peak_qdd_j1..6               rad/s^2 max abs desired joint accel.
-    =====  ===========================  ======  ==============================
+    =====  ===========================  =======  ==============================
+    index  name                         unit     note
+    =====  ===========================  =======  ==============================
+    0-3    kind_{line,circle,poly...}   \\-      one-hot: line, circle, polyline, composite
+    4-6    plane_{horizontal,...}       \\-      one-hot: horizontal, vertical, other
+    7      size_m                       m        length / diameter / extent
+    8      speed_m_s                    m/s      programmed path speed
+    9      payload_kg                   kg       nominal payload (datasheet)
+    10     duration_s                   s        run length incl. lead and tail
+    11     ipo_dt_s                     s        controller interpolation cycle
+    12-17  peak_qd_j1..6                rad/s    max abs desired joint speed
+    18-23  peak_qdd_j1..6               rad/s^2  max abs desired joint accel.
+    =====  ===========================  =======  ==============================
 
     ``high`` = :data:`ffgym.envs.common.DESCRIPTOR_HIGH`; names in ``env.unwrapped.observation_names``.
 
