@@ -1,0 +1,135 @@
+"""Second paper (Lange & Hirzinger) baselines: Kalman filters, learning, tuners, reproduce CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from baselines.lange.kalman import (ImpulseModel, InversePrior, RecursiveKF, identify,
+                                    inverse_kf, max_error_sigma)
+from baselines.lange.learn import LangeConfig, MotorFrame, score
+from baselines.lange.reproduce import _Harness, main
+from baselines.lange.tuner import LangeAdapted, LangeCommands, LangeUniversal
+from ffgym.cell import RobotCell
+from ffgym.errors import ConfigError
+from ffgym.paths import custom_task, line
+
+TAPS = np.r_[0.0, 0.3, 0.45, 0.25, 0.05, -0.05, -0.02, 0.0, 0.01, 0.01, 0.0]
+
+
+def test_recursive_kf_recovers_linear_parameters() -> None:
+    rng = np.random.default_rng(0)
+    H = rng.standard_normal((400, 3))
+    x = np.array([0.5, -1.0, 2.0])
+    kf = RecursiveKF(np.zeros(3), np.full(3, 100.0))
+    kf.run(H, H @ x + 1e-3 * rng.standard_normal(400), 1e-6)
+    np.testing.assert_allclose(kf.x, x, atol=1e-3)
+
+
+def test_identify_recovers_impulse_response_from_excitation() -> None:
+    rng = np.random.default_rng(1)
+    N, n_g, lead = 600, 10, 1
+    q0 = np.cumsum(np.full((N, 1), 1e-3), axis=0)  # a ramp
+    model = ImpulseModel(g=TAPS[None], lead=lead, sigma=np.ones(1))
+    runs = []
+    for _ in range(2):
+        qc = q0 + 2e-3 * rng.standard_normal((N, 1))
+        q = q0 + 1e-4 + model.predict_delta(qc - q0)  # Eq. 1 with a constant bias
+        runs.append((qc, q, q0))
+    est = identify(runs, n_g=n_g, lead=lead)
+    np.testing.assert_allclose(est.g[0], TAPS, atol=2e-2)
+
+
+def test_inverse_kf_inverts_the_model_and_is_linear_in_n() -> None:
+    model = ImpulseModel(g=np.tile(TAPS, (2, 1)), lead=1, sigma=np.full(2, 1e-6))
+    N = 300
+    t = np.linspace(0, 1, N)
+    true = np.stack([1e-3 * np.sin(2 * np.pi * t), 5e-4 * np.cos(3 * t) - 5e-4], axis=1)
+    true[0] = 0
+    e = model.predict_delta(true)
+    prior = InversePrior(step=np.full(2, 1e-2), smooth=np.full(2, 1e-2))
+    d = inverse_kf(model, e, np.full(e.shape, 1e-6), prior)
+    assert d[0] == pytest.approx(0.0, abs=1e-12)  # the start command stays
+    # what matters is that the predicted errors vanish
+    resid = e - model.predict_delta(d)
+    assert np.sqrt(np.mean(resid**2)) < 0.02 * np.sqrt(np.mean(e**2))
+    # path form with an identity Jacobian gives the same answer
+    d2 = inverse_kf(model, e, np.full(e.shape, 1e-6), prior, jac=np.broadcast_to(np.eye(2), (N, 2, 2)))
+    np.testing.assert_allclose(d, d2, atol=1e-9)
+
+
+def test_max_error_weighting_eq8() -> None:
+    e = np.array([1.0, 0.5, 0.01])
+    s = max_error_sigma(e, 2.0, alpha=8, e_min_ratio=0.1)
+    assert s[0] == pytest.approx(2.0)
+    assert s[1] == pytest.approx(2.0 * 2**8)
+    assert s[2] == pytest.approx(2.0 * 10**8)  # floored at e_min
+
+
+def test_config_rejects_bad_values() -> None:
+    with pytest.raises(ConfigError):
+        LangeConfig(excitation_runs=1)
+    with pytest.raises(ConfigError):
+        LangeConfig(couplings="some")
+    with pytest.raises(ConfigError):
+        LangeAdapted("best")
+    with pytest.raises(ConfigError):
+        LangeUniversal(no_such_option=1)
+
+
+@pytest.fixture(scope="module")
+def short_task():  # a 0.3 m line on the KRC1 (12 ms interpolation, position interface)
+    return custom_task(line((0.9, -0.15, 0.6), (0.9, 0.15, 0.6)), speed=1.0, name="lange-short",
+                       controller="krc1")
+
+
+def test_end_to_end_short_path(short_task) -> None:
+    """Universal -> adapted (max-path) and learned commands on a short path: every run is
+    counted, the errors drop, seeded runs repeat bit for bit."""
+    h = _Harness("default", 3, budget=40)
+    h.cells[short_task.name] = RobotCell.make(short_task)
+    name = short_task.name
+    cell = h.cell(name)
+    frame = MotorFrame(cell)
+    std = h.evaluate(name, "standard", 0)
+    uni = h.drive(LangeUniversal(stage_runs=3), name)
+    n_uni = h.runs
+    assert n_uni == len(uni.history) and n_uni >= 3 + 1  # excitation + start + learning
+    assert [x["purpose"] for x in uni.history[:3]] == ["excite"] * 3
+    r_uni = h.evaluate(name, uni.feedforward(cell), 0)
+    assert score(frame, r_uni, "rms-joint") < 0.5 * score(frame, std, "rms-joint")
+    cm = h.drive(LangeCommands("max-path", model=uni.universal().model, stage_runs=3), name)
+    r_cm = h.evaluate(name, cm.feedforward(cell), 0)
+    assert score(frame, r_cm, "max-path") < 0.3 * score(frame, std, "max-path")
+    assert h.runs == n_uni + len(cm.history)
+    # best() is the sequence layout: knots x joints
+    assert cm.best().shape == (frame.n_knots * 6,)
+    # determinism: the same tuner with the same seeds learns the same commands
+    h2 = _Harness("default", 3, budget=40)
+    h2.cells[name] = cell
+    h2.runs = n_uni
+    cm2 = h2.drive(LangeCommands("max-path", model=uni.universal().model, stage_runs=3), name)
+    np.testing.assert_array_equal(cm.best(), cm2.best())
+    with pytest.raises(ConfigError):
+        cm.feedforward(h.cell("lange-path2"))
+
+
+def test_reproduce_cli_rejects_bad_input(capsys) -> None:
+    assert main(["--stage-runs", "0"]) == 2
+    assert "stage-runs" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_reproduce_table1_in_kind(capsys) -> None:
+    assert main(["--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    rows = {r["controller"]: r for r in out["rows"]}
+    assert len(rows) == 10 and out["runs_used"] > 0
+    std = rows["standard"]
+    best_ff = min(rows[k]["path1_max_mm"] for k in rows if k.startswith(("adapted", "universal")))
+    assert all(rows[k]["path1_max_mm"] < best_ff for k in rows if k.startswith("commands"))
+    assert rows["commands-max-path"]["path1_max_mm"] < rows["commands-rms-joint"]["path1_max_mm"]
+    assert rows["adapted-max-path"]["path1_max_mm"] < std["path1_max_mm"]
+    assert all(rows[k]["path2_rms_mm"] is None for k in rows if k.startswith("commands"))
