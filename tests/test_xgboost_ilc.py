@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -83,6 +85,8 @@ def test_tuner_end_to_end(cell: RobotCell) -> None:
     assert tuner.done()
     purposes = [t.purpose for t in trials]
     assert purposes[:3] == ["identify"] * 3 and set(purposes[3:]) == {"tune"}
+    for t in trials:  # the harness logs trial info as JSON
+        json.dumps(t.info)
     it = tuner.iterations()
     assert 1 <= it["torque"] <= 2 and 1 <= it["vff"] <= 2
     assert tuner.table2 is not None and all(p > 0 for p in tuner.table2.reduction_pct)

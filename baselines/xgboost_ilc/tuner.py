@@ -120,6 +120,7 @@ class XGBoostILC(Tuner):
         self._vff_P = None
         self._ilc: VffILC | None = None
         self._next_params: np.ndarray | None = None
+        self._pending_tau: np.ndarray | None = None
         self._done = False
 
     def _vff(self, tau: np.ndarray):
@@ -151,24 +152,27 @@ class XGBoostILC(Tuner):
             k = sum(s.stage == "torque" for s in self.steps) + 1
             tau = self._torque_ff()
             sig = for_interface(self.ctx.cell.interface, self._ref, tau_ff=tau)
-            return Trial(signals=sig, purpose="tune", info={"stage": "torque", "index": k, "tau_ff": tau})
+            self._pending_tau = tau  # kept here, not in info: info stays JSON-serialisable
+            return Trial(signals=sig, purpose="tune", info={"stage": "torque", "index": k})
         k = sum(s.stage == "vff" for s in self.steps) + 1
         assert self._next_params is not None and self._vff_P is not None
         sig = self._vff_P.decode(self._next_params)
         return Trial(signals=sig, purpose="tune",
-                     info={"stage": "vff", "index": k, "params": self._next_params.copy()})
+                     info={"stage": "vff", "index": k, "params": [float(x) for x in self._next_params]})
 
     def tell(self, trial: Trial, record: RunRecord, score: float) -> None:
         stage = trial.info.get("stage", self._stage)
         err = measured_rmse(record)
+        params = np.asarray(trial.info["params"], float) if "params" in trial.info else None
+        tau = self._pending_tau if stage == "torque" else None
         self.steps.append(Step(stage, int(trial.info.get("index", 0)), record, err,
-                               tau_ff=trial.info.get("tau_ff"), params=trial.info.get("params")))
+                               tau_ff=tau, params=params))
         if stage == "data":
             self._tell_data(record, err)
         elif stage == "torque":
-            self._tell_torque(trial, err)
+            self._tell_torque(err)
         else:
-            self._tell_vff(trial, record, err)
+            self._tell_vff(record, err)
 
     def _tell_data(self, record: RunRecord, err: float) -> None:
         data = self._records()
@@ -185,14 +189,14 @@ class XGBoostILC(Tuner):
         if self._stage == "vff":
             self._start_vff()
 
-    def _tell_torque(self, trial: Trial, err: float) -> None:
+    def _tell_torque(self, err: float) -> None:
         k = sum(s.stage == "torque" for s in self.steps)
         improved = err < self._best_rmse * (1.0 - self.torque_tol)
         # the paper keeps the hybrid-model feedforward (Eq. 2) unless it made tracking worse:
         # accept it when the measured RMSE is within torque_tol of the best so far
         if err <= self._best_rmse * (1.0 + self.torque_tol):
             self._best_rmse = min(err, self._best_rmse)
-            self._best_tau = trial.info["tau_ff"]
+            self._best_tau = self.steps[-1].tau_ff
             self._best_record = self.steps[-1].record
         if improved and k < self.max_torque_iter:
             # the run is training data for the next torque iteration (pair with its predecessor)
@@ -218,9 +222,9 @@ class XGBoostILC(Tuner):
         assert self._ilc is not None and self._vff_P is not None
         self._next_params, _ = self._vff_P.clip(self._ilc.step(params, record))
 
-    def _tell_vff(self, trial: Trial, record: RunRecord, err: float) -> None:
+    def _tell_vff(self, record: RunRecord, err: float) -> None:
         k = sum(s.stage == "vff" for s in self.steps)
-        params = trial.info["params"]
+        params = self.steps[-1].params
         improved = err < self._best_rmse * (1.0 - self.ilc_config.tol)
         if err < self._best_rmse:
             self._best_rmse, self._best_params, self._best_record = err, params, record
