@@ -38,8 +38,6 @@ def _bench_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, default=1, help="parallel processes / Ray CPUs")
     p.add_argument("--executor", choices=("local", "ray"), default="local")
     p.add_argument("--ray-address", help="connect to this Ray cluster (default: start a local one)")
-    p.add_argument("--ray-local-mode", action="store_true",
-                   help="Ray's local mode (tasks run in this process; for tests)")
     p.add_argument("--resume", action="store_true", help="skip jobs already finished in --out")
     p.add_argument("--check", type=Path, metavar="FILE",
                    help="exit 1 if a tuner is worse than the committed numbers in FILE by more "
@@ -81,7 +79,7 @@ def bench_main(argv: Sequence[str]) -> int:
         raise FFGymError(f"check file {args.check} does not exist")
     outcome = harness.run_sweep(jobs, args.out, workers=args.workers, executor=args.executor,
                                 resume=args.resume, progress=not args.quiet,
-                                ray_address=args.ray_address, ray_local_mode=args.ray_local_mode)
+                                ray_address=args.ray_address)
     ids = {j.job_id for j in jobs}
     done = [j for j in results.load_jobs([args.out]) if j["job"]["job_id"] in ids]
     print(f"suite {args.suite}: {outcome.total} jobs ({outcome.ran} run, {outcome.skipped} "

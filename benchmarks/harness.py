@@ -270,7 +270,7 @@ def _local(todo: list[JobSpec], workers: int):
                 yield f.result()
 
 
-def _ray(todo: list[JobSpec], workers: int, address: str | None, local_mode: bool):
+def _ray(todo: list[JobSpec], workers: int, address: str | None):
     try:
         import ray
     except ImportError:
@@ -279,7 +279,7 @@ def _ray(todo: list[JobSpec], workers: int, address: str | None, local_mode: boo
     started = not ray.is_initialized()
     if started:
         kw: dict[str, Any] = dict(include_dashboard=False, log_to_driver=False,
-                                  ignore_reinit_error=True, local_mode=local_mode)
+                                  ignore_reinit_error=True)
         if address:
             kw["address"] = address
         else:
@@ -299,7 +299,6 @@ def _ray(todo: list[JobSpec], workers: int, address: str | None, local_mode: boo
 
 def run_sweep(jobs: list[JobSpec], out: Path, *, workers: int = 1, executor: str = "local",
               resume: bool = False, progress: bool = True, ray_address: str | None = None,
-              ray_local_mode: bool = False,
               on_job: Callable[[dict[str, Any]], None] | None = None) -> SweepOutcome:
     """Run every job not yet in ``out`` and write each one atomically as it finishes."""
     out = Path(out)
@@ -331,7 +330,7 @@ def run_sweep(jobs: list[JobSpec], out: Path, *, workers: int = 1, executor: str
     bar = _progress(len(jobs), progress, desc=f"bench {jobs[0].suite if jobs else ''}")
     bar.update(len(jobs) - len(todo))
     try:
-        stream = (_ray(todo, workers, ray_address, ray_local_mode) if executor == "ray"
+        stream = (_ray(todo, workers, ray_address) if executor == "ray"
                   else _local(todo, workers))
         for result in stream:
             res.write_job(out, result)
