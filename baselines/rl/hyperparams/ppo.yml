@@ -1,0 +1,42 @@
+# PPO for ffgym (rl-baselines3-zoo style: one block per env id).
+# ffgym keys: tasks, interface, objective, action_map, env_kwargs (see docs/rl.md).
+# PathTuning is a contextual bandit (one plant run per episode): gamma/GAE do not matter,
+# small rollouts give many updates within a budget of ~1500 plant runs.
+ffgym/PathTuning-v0:
+  n_timesteps: 1500
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  tasks: [train-set]
+  interface: velocity
+  objective: rmse
+  action_map: {parametrization: vff-poly, entries: [u2], scale: 0.3}
+  n_steps: 64
+  batch_size: 32
+  n_epochs: 10
+  gamma: 0.0
+  gae_lambda: 1.0
+  learning_rate: 0.001
+  ent_coef: 0.0
+  clip_range: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"
+
+# ILC as RL: K = 5 trials of one path per episode, observing the previous trial's errors.
+ffgym/PathTuningILC-v0:
+  n_timesteps: 1000
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  tasks: [train-set]
+  interface: velocity
+  objective: rmse
+  action_map: {parametrization: vff-poly, entries: [u2], scale: 0.3}
+  env_kwargs: {n_trials: 5, n_profile: 8}
+  n_steps: 100
+  batch_size: 50
+  n_epochs: 10
+  gamma: 0.9
+  gae_lambda: 0.95
+  learning_rate: 0.001
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=[64, 64], log_std_init=-1.0)"

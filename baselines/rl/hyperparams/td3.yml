@@ -1,0 +1,41 @@
+# TD3 for ffgym (rl-baselines3-zoo style). See ppo.yml for the ffgym keys.
+ffgym/PathTuning-v0:
+  n_timesteps: 1500
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  tasks: [train-set]
+  interface: velocity
+  objective: rmse
+  action_map: {parametrization: vff-poly, entries: [u2], scale: 0.3}
+  learning_starts: 100
+  buffer_size: 20000
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
+  gamma: 0.0
+  learning_rate: 0.001
+  noise_type: normal
+  noise_std: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64])"
+
+ffgym/PathTuningILC-v0:
+  n_timesteps: 1000
+  policy: MlpPolicy
+  n_envs: 1
+  normalize: "dict(norm_obs=True, norm_reward=False)"
+  tasks: [train-set]
+  interface: velocity
+  objective: rmse
+  action_map: {parametrization: vff-poly, entries: [u2], scale: 0.3}
+  env_kwargs: {n_trials: 5, n_profile: 8}
+  learning_starts: 100
+  buffer_size: 20000
+  batch_size: 64
+  train_freq: 1
+  gradient_steps: 1
+  gamma: 0.9
+  learning_rate: 0.001
+  noise_type: normal
+  noise_std: 0.2
+  policy_kwargs: "dict(net_arch=[64, 64])"

@@ -1,0 +1,211 @@
+"""Harness tuners that wrap a trained stable-baselines3 policy (``ppo``, ``sac``, ``td3``).
+
+Two kinds of model, told apart by the env they were trained on (``meta.json``):
+
+* **universal** (``ffgym/PathTuning-v0``): the policy maps a task descriptor (what a user knows
+  before running: path kind, size, speed, peak joint speeds, interpolation cycle ...) to a
+  feedforward. The tuner spends **no** plant runs on the job's task (``done()`` is True at
+  once); ``feedforward(cell)`` asks the policy for each evaluated cell, held-out paths included
+  (zero-shot transfer).
+* **update law** (``ffgym/PathTuningILC-v0``): the policy maps (descriptor, previous trial's
+  errors, previous action) to the next action. On the job's task it runs up to K trials
+  (``n_trials`` of training) through the harness, each counted, and keeps the best; on other
+  cells (held out, no trials allowed there) it gives its first-trial action.
+
+Budget accounting: training episodes are plant runs too. ``train_runs`` (from the model's
+``meta.json``: env steps + the standard runs of the relative reward) is an attribute of the
+tuner; the harness writes it into the job result beside ``n_runs`` (runs to tune), so a row
+reads "runs to train + runs to tune".
+
+The action is mapped by the model's :class:`~baselines.rl.common.ActionMap` onto the job's
+parametrisation (``vff-poly`` by default), so ``best()`` is a vector of that parametrisation in
+physical units, like every other tuner's.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from baselines.base import Trial, Tuner, TuningContext, parametrization_for_cell
+from baselines.rl.common import MODEL_FILE, VECNORM_FILE, ActionMap, read_meta
+from ffgym.cell import RobotCell
+from ffgym.envs.common import descriptor, run_info
+from ffgym.errors import ConfigError
+from ffgym.record import FeedforwardSignals, RunRecord
+
+MODELS_DIR = Path(__file__).parent / "models"
+
+
+class _Policy:
+    """A saved model + its observation normalisation, as a function obs -> action."""
+
+    def __init__(self, folder: Path, algo: str) -> None:
+        import torch
+        from stable_baselines3 import PPO, SAC, TD3
+
+        torch.set_num_threads(1)
+        self.folder = Path(folder)
+        self.meta = read_meta(self.folder)
+        if self.meta["algo"] != algo:
+            raise ConfigError(f"{folder} holds a {self.meta['algo']} model, not {algo}")
+        cls = {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+        self.model = cls.load(self.folder / MODEL_FILE, device="cpu")
+        self.obs_rms: Any = None
+        self.clip_obs = 10.0
+        self.epsilon = 1e-8
+        vn = self.folder / VECNORM_FILE
+        if self.meta.get("normalize") and vn.exists():
+            import pickle
+
+            with open(vn, "rb") as f:  # noqa: S301 - our own file, written by train.py
+                v = pickle.load(f)
+            self.obs_rms, self.clip_obs, self.epsilon = v.obs_rms, v.clip_obs, v.epsilon
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        x = np.asarray(obs, dtype=np.float64)
+        if self.obs_rms is not None:  # VecNormalize.normalize_obs, without an env
+            x = np.clip((x - self.obs_rms.mean) / np.sqrt(self.obs_rms.var + self.epsilon),
+                        -self.clip_obs, self.clip_obs)
+        a, _ = self.model.predict(x.astype(np.float32), deterministic=True)
+        return np.asarray(a, dtype=float).reshape(-1)
+
+
+class RLTuner(Tuner):
+    """Base of the SB3 policy tuners; subclasses set ``name``/``algo``.
+
+    ``model``: a folder written by ``ffgym train`` (``model.zip`` + ``meta.json``), or a name
+    under ``baselines/rl/models/`` (default: the committed universal model of the algorithm,
+    ``ALGO-pathtuning-s0``)."""
+
+    algo: str = ""
+    parametrization = "vff-poly"
+
+    def __init__(self, model: str | Path | None = None) -> None:
+        name = model or f"{self.algo}-pathtuning-s0"
+        p = Path(name)
+        self.model_dir = p if p.is_dir() else MODELS_DIR / str(name)
+        if not (self.model_dir / MODEL_FILE).exists():
+            raise ConfigError(f"{self.name}: no trained model at {self.model_dir} (expected "
+                              f"{MODEL_FILE}); train one with `ffgym train {self.algo} --out DIR`")
+        self.policy = _Policy(self.model_dir, self.algo)
+        meta = self.policy.meta
+        self.env_cfg: dict[str, Any] = meta["env"]
+        self.amap = ActionMap.from_dict(self.env_cfg["action_map"])
+        self.parametrization = self.amap.parametrization
+        self.train_runs: int = int(meta["train_runs"])  # counted in the job result
+        self.is_ilc = "ILC" in self.env_cfg["env_id"]
+        self.n_trials = int(self.env_cfg.get("env_kwargs", {}).get("n_trials", 5)) if self.is_ilc else 0
+
+    # ------------------------------------------------------------------ observations
+    def _obs_builder(self, cell: RobotCell) -> Any:
+        """An env instance for ``cell``'s task, used only to build observations exactly as in
+        training (descriptor, error features). It never runs the plant."""
+        import gymnasium as gym
+
+        import ffgym  # noqa: F401
+
+        env = gym.make(self.env_cfg["env_id"], task=cell.task, parametrization=self.amap.parametrization,
+                       interface=cell.interface, objective=self.env_cfg["objective"],
+                       scenario=cell.scenario, robot=cell.robot.name,
+                       **self.env_cfg.get("env_kwargs", {})).unwrapped
+        env.reset(seed=0)
+        # the harness's cell may differ from the env's rebuild (e.g. changed gains): observe it
+        env._slot = dataclasses.replace(env._slot, cell=cell, descriptor=descriptor(cell))
+        return env
+
+    def _params(self, cell: RobotCell, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Policy action -> (normalised u, physical params) of the parametrisation on ``cell``."""
+        p = parametrization_for_cell(self.amap.parametrization, cell)
+        u = self.amap.to_normalized(action, list(p.names))
+        return u, p.denormalize(u)
+
+    def _first_action(self, cell: RobotCell) -> np.ndarray:
+        return self.policy(self._obs_builder(cell)._obs())
+
+    # ------------------------------------------------------------------ ask / tell
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        if ctx.parametrization is not None and ctx.parametrization.name != self.amap.parametrization:
+            raise ConfigError(f"{self.name}: the model acts on {self.amap.parametrization!r}, the job "
+                              f"uses {ctx.parametrization.name!r}; drop --parametrization")
+        self._env = self._obs_builder(ctx.cell)
+        self._action = self.policy(self._env._obs())
+        self._best_action = self._action.copy()
+        self._best_score = np.inf
+        self._told = 0
+
+    def done(self) -> bool:
+        return not self.is_ilc or self._told >= self.n_trials
+
+    def ask(self) -> Trial:
+        u, params = self._params(self.ctx.cell, self._action)
+        return Trial(params=params, info={"u": u.tolist(), "action": self._action.tolist()})
+
+    def tell(self, trial: Trial, record: RunRecord, score: float) -> None:
+        a = np.asarray(trial.info["action"], dtype=float)
+        self._told += 1
+        if score < self._best_score:
+            self._best_score, self._best_action = float(score), a.copy()
+        env = self._env  # the ILC env's own feature code: previous errors, trial count, action
+        env._trial = self._told
+        env._err = env._errors(record, run_info(record))
+        env._prev_action = np.clip(self.amap.to_normalized(a, env.param_names), -1, 1).astype(np.float32)
+        self._action = self.policy(env._obs())
+
+    def best(self) -> np.ndarray:
+        return self._params(self.ctx.cell, self._best_action)[1]
+
+    def feedforward(self, cell: RobotCell) -> FeedforwardSignals:
+        same = cell is self.ctx.cell
+        action = self._best_action if same else self._first_action(cell)
+        u, params = self._params(cell, action)
+        return parametrization_for_cell(self.amap.parametrization, cell).decode(params)
+
+
+class PPOTuner(RLTuner):
+    """PPO policy (universal by default; pass ``model=`` for an ILC-trained one)."""
+
+    name = "ppo"
+    algo = "ppo"
+
+
+class SACTuner(RLTuner):
+    """SAC policy (universal by default; pass ``model=`` for an ILC-trained one)."""
+
+    name = "sac"
+    algo = "sac"
+
+
+class TD3Tuner(RLTuner):
+    """TD3 policy (universal by default; pass ``model=`` for an ILC-trained one)."""
+
+    name = "td3"
+    algo = "td3"
+
+
+class _ILC:
+    """Mixin: default to the committed update-law model of the algorithm."""
+
+    algo: str
+
+    def __init__(self, model: str | Path | None = None) -> None:
+        super().__init__(model or f"{self.algo}-pathtuningilc-s0")  # type: ignore[call-arg]
+
+
+class PPOILCTuner(_ILC, PPOTuner):
+    name = "ppo-ilc"
+
+
+class SACILCTuner(_ILC, SACTuner):
+    name = "sac-ilc"
+
+
+class TD3ILCTuner(_ILC, TD3Tuner):
+    name = "td3-ilc"
+
+
+__all__ = ["PPOILCTuner", "PPOTuner", "RLTuner", "SACILCTuner", "SACTuner", "TD3ILCTuner", "TD3Tuner"]
