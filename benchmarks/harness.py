@@ -170,6 +170,7 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
     out: dict[str, Any] = {"schema": res.JOB_SCHEMA, "job": {**spec.to_dict(), "job_id": spec.job_id},
                            "status": "ok", "error": None, "parametrization": None,
                            "trials": budget.log, "evals": [], "best_params": None}
+    tuner: Tuner | None = None
     try:
         score_fn = objective(spec.objective)
         tuner = make_tuner(spec.tuner)
@@ -213,6 +214,9 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
         out["error"] = msg + where
         out["evals"] = []
     out["n_runs"] = budget.used
+    # tuners trained offline (RL policies) report the plant runs their training used
+    if getattr(tuner, "train_runs", None) is not None:
+        out["train_runs"] = int(tuner.train_runs)  # type: ignore[union-attr]
     out["wall_s"] = time.perf_counter() - t_start
     return out
 
