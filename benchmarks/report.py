@@ -175,12 +175,25 @@ def suite_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
                             [f"{stats.iqm(_values(tj, cond, m, 'imp')):.1f}" for m in HEADLINE if m != om] +
                             [f"{np.mean([j['n_runs'] for j in tj]):.0f}", str(faults)])
             lines += _md(head, rows)
+            lines += _head_to_head(group, cond, om)
     failed = [j for j in sj if j["status"] != "ok"]
     if failed:
         lines += ["", f"**{len(failed)} job(s) failed** (no numbers, listed so that nothing is "
                       "dropped silently):", ""]
         lines += [f"- `{j['job']['job_id']}`: {j['error']}" for j in failed]
     return lines
+
+
+def _head_to_head(group: list[dict[str, Any]], cond: str, om: str) -> list[str]:
+    """Pairs of tuners that ran trials, on one task and condition: P(X > Y) of the improvement."""
+    runners = sorted({j["job"]["tuner"] for j in group if j["trials"]}, key=_tuner_key)
+    out = []
+    for a, b in itertools.combinations(runners, 2):
+        va = _values([j for j in group if j["job"]["tuner"] == a], cond, om, "imp")
+        vb = _values([j for j in group if j["job"]["tuner"] == b], cond, om, "imp")
+        p = stats.probability_of_improvement(vb, va)
+        out.append(f"P({b} > {a}) = {p.fmt(2)} over {len(vb)} x {len(va)} seeds")
+    return ["", "Head to head: " + "; ".join(out) + "."] if out else []
 
 
 def aggregate_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
