@@ -1,0 +1,156 @@
+"""RL baselines: each algorithm trains for a handful of steps and is evaluated through the harness.
+
+Fast: tiny training sets (one or two short custom paths), a few dozen env steps, a harness job
+with one held-out path. The committed models are checked (if present) in the slow test.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("stable_baselines3")
+
+from baselines.rl.common import ActionMap, EnvConfig, make_env, read_meta, training_tasks  # noqa: E402
+from baselines.rl.train import load_hyperparams, main  # noqa: E402
+from benchmarks.harness import run_job  # noqa: E402
+from benchmarks.suites import Condition, JobSpec  # noqa: E402
+from ffgym.errors import ConfigError  # noqa: E402
+
+FAST_TASKS = "rl-line-v40-0.6,rl-circle-v20-1.0"
+
+
+def _job(tuner: str, heldout: str = "circle-v30-0.6") -> JobSpec:
+    return JobSpec(suite="rl-test", task="lange-path2",
+                   tuner=tuner, seed=0, budget=6, objective="max_path_error",
+                   interface="velocity", heldout=(Condition(heldout, heldout),))
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """PPO, SAC and TD3 trained for a handful of steps (each step is one plant run)."""
+    root = tmp_path_factory.mktemp("rl")
+    out: dict[str, Path] = {}
+    for algo, steps in (("ppo", 16), ("sac", 12), ("td3", 12)):
+        d = root / algo
+        extra = ["--hyperparams", str(_tiny_yaml(root, algo))]
+        assert main([algo, "--tasks", FAST_TASKS, "--steps", str(steps), "--seed", "1",
+                     "--out", str(d), "--quiet", *extra]) == 0
+        out[algo] = d
+    return out
+
+
+def _tiny_yaml(root: Path, algo: str) -> Path:
+    """The committed YAML with rollouts / learning starts shrunk to a handful of steps."""
+    import yaml
+
+    src = yaml.safe_load((Path(__file__).parents[1] / "baselines/rl/hyperparams" / f"{algo}.yml").read_text())
+    for block in src.values():
+        if algo == "ppo":
+            block.update(n_steps=8, batch_size=4, n_epochs=1)
+        else:
+            block.update(learning_starts=4, batch_size=4)
+    p = root / f"{algo}.yml"
+    p.write_text(yaml.safe_dump(src))
+    return p
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_train_writes_model_meta_logs_plot(trained: dict[str, Path], algo: str) -> None:
+    d = trained[algo]
+    for f in ("model.zip", "meta.json", "progress.csv", "episodes.csv", "learning_curve.png",
+              "vecnormalize.pkl"):
+        assert (d / f).exists(), f
+    meta = read_meta(d)
+    assert meta["algo"] == algo and meta["train_steps"] >= 12
+    # every env step is a plant run, plus one standard run per training task (relative reward)
+    assert meta["train_runs"] == meta["train_steps"] + 2
+    assert list((d / "checkpoints").glob("*.zip"))
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_tuner_through_harness(trained: dict[str, Path], algo: str) -> None:
+    tuner = f"baselines.rl.tuner:{algo.upper()}Tuner"
+    from baselines.rl import tuner as T
+
+    cls = getattr(T, f"{algo.upper()}Tuner")
+    orig = cls.__init__.__defaults__
+    cls.__init__.__defaults__ = (str(trained[algo]),)  # same process: run_job builds the tuner
+    try:
+        r = run_job(_job(tuner))
+    finally:
+        cls.__init__.__defaults__ = orig
+    assert r["status"] == "ok", r["error"]
+    assert r["n_runs"] == 0  # zero-shot: no runs on the job's task
+    assert r["train_runs"] == read_meta(trained[algo])["train_runs"]
+    assert r["parametrization"] == "vff-poly" and len(r["best_params"]) == 24
+    assert [e["condition"] for e in r["evals"]] == ["train", "circle-v30-0.6"]
+    for e in r["evals"]:
+        assert e["tuned"]["fault"] is None and np.isfinite(e["improvement_pct"]["rmse"])
+
+
+def test_ilc_training_and_tuner(tmp_path: Path) -> None:
+    """The update-law variant: trains on the ILC env and iterates K trials in the harness."""
+    import yaml
+
+    y = _tiny_yaml(tmp_path, "sac")
+    data = yaml.safe_load(y.read_text())
+    data["ffgym/PathTuningILC-v0"]["env_kwargs"] = {"n_trials": 3, "n_profile": 4}
+    y.write_text(yaml.safe_dump(data))
+    d = tmp_path / "sac-ilc"
+    assert main(["sac", "--env", "PathTuningILC", "--tasks", "rl-line-v40-0.6", "--steps", "9",
+                 "--out", str(d), "--hyperparams", str(y), "--quiet"]) == 0
+    from baselines.rl.tuner import SACILCTuner
+
+    orig = SACILCTuner.__init__.__defaults__
+    SACILCTuner.__init__.__defaults__ = (str(d),)
+    try:
+        r = run_job(_job("baselines.rl.tuner:SACILCTuner"))
+    finally:
+        SACILCTuner.__init__.__defaults__ = orig
+    assert r["status"] == "ok", r["error"]
+    assert r["n_runs"] == 3  # K trials on the job's task, each counted
+    assert [t["purpose"] for t in r["trials"]] == ["tune"] * 3
+
+
+def test_action_map_and_config_errors() -> None:
+    amap = ActionMap()
+    names = [f"u{l}_j{j + 1}" for j in range(6) for l in range(4)]
+    u = amap.to_normalized(np.ones(6), names)
+    assert u.shape == (24,) and np.allclose(u[2::4], 0.3) and np.count_nonzero(u) == 6
+    with pytest.raises(ConfigError, match="select none"):
+        ActionMap(entries=("zz",)).indices(names)
+    with pytest.raises(ConfigError, match="held-out"):
+        training_tasks("linear")
+    with pytest.raises(ConfigError, match="no block"):
+        load_hyperparams("ppo", "ffgym/LinearPath-v0")
+    with pytest.raises(ConfigError):
+        main(["a2c"])
+    with pytest.raises(ConfigError, match="no trained model"):
+        from baselines.rl.tuner import PPOTuner
+
+        PPOTuner(model="/nonexistent")
+
+
+def test_wrapped_env_spaces_and_reward() -> None:
+    env = make_env(EnvConfig(tasks=["rl-line-v40-0.6"]))
+    obs, _ = env.reset(seed=0)
+    assert env.action_space.shape == (6,) and obs.shape == (24,)
+    _, r, term, _, info = env.step(np.zeros(6, np.float32))
+    assert term and abs(r) < 0.05  # the zero action is the standard controller: r ~ 0
+    assert info["raw_reward"] == pytest.approx(-info["objective_value"])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_committed_models_load(algo: str) -> None:
+    from baselines.registry import make_tuner
+
+    d = Path(__file__).parents[1] / "baselines/rl/models" / f"{algo}-pathtuning-s0"
+    if not (d / "model.zip").exists():
+        pytest.skip("no committed model")
+    t = make_tuner(algo)
+    assert t.train_runs == json.loads((d / "meta.json").read_text())["train_runs"]
