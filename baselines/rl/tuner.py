@@ -78,25 +78,41 @@ class RLTuner(Tuner):
     """Base of the SB3 policy tuners; subclasses set ``name``/``algo``.
 
     ``model``: a folder written by ``ffgym train`` (``model.zip`` + ``meta.json``), or a name
-    under ``baselines/rl/models/`` (default: the committed universal model of the algorithm,
-    ``ALGO-pathtuning-s0``)."""
+    under ``baselines/rl/models/``. Default: the committed model of the algorithm trained with
+    the job's seed, ``ALGO-pathtuning-s{seed}`` (``-s0`` if that seed was not trained)."""
 
     algo: str = ""
     parametrization = "vff-poly"
 
     def __init__(self, model: str | Path | None = None) -> None:
-        name = model or f"{self.algo}-pathtuning-s0"
-        p = Path(name)
-        self.model_dir = p if p.is_dir() else MODELS_DIR / str(name)
-        if not (self.model_dir / MODEL_FILE).exists():
-            raise ConfigError(f"{self.name}: no trained model at {self.model_dir} (expected "
-                              f"{MODEL_FILE}); train one with `ffgym train {self.algo} --out DIR`")
-        self.policy = _Policy(self.model_dir, self.algo)
+        self.model_arg = model
+        self.train_runs: int | None = None  # known once a model is loaded (setup)
+        if model is not None:  # fail at construction on a wrong path, not mid-sweep
+            self._load(self._resolve(model))
+
+    def _default_model(self, seed: int) -> str:
+        """``ALGO-pathtuning-s{seed}`` if committed (an independent training run per job seed,
+        so CIs over job seeds include training variance), else ``-s0``."""
+        kind = "pathtuningilc" if getattr(self, "_ilc_default", False) else "pathtuning"
+        name = f"{self.algo}-{kind}-s{seed}"
+        return name if (MODELS_DIR / name / MODEL_FILE).exists() else f"{self.algo}-{kind}-s0"
+
+    def _resolve(self, model: str | Path) -> Path:
+        p = Path(model)
+        d = p if p.is_dir() else MODELS_DIR / str(model)
+        if not (d / MODEL_FILE).exists():
+            raise ConfigError(f"{self.name}: no trained model at {d} (expected {MODEL_FILE}); "
+                              f"train one with `ffgym train {self.algo} --out DIR`")
+        return d
+
+    def _load(self, folder: Path) -> None:
+        self.model_dir = folder
+        self.policy = _Policy(folder, self.algo)
         meta = self.policy.meta
         self.env_cfg: dict[str, Any] = meta["env"]
         self.amap = ActionMap.from_dict(self.env_cfg["action_map"])
         self.parametrization = self.amap.parametrization
-        self.train_runs: int = int(meta["train_runs"])  # counted in the job result
+        self.train_runs = int(meta["train_runs"])  # counted in the job result
         self.is_ilc = "ILC" in self.env_cfg["env_id"]
         self.n_trials = int(self.env_cfg.get("env_kwargs", {}).get("n_trials", 5)) if self.is_ilc else 0
 
@@ -129,6 +145,8 @@ class RLTuner(Tuner):
     # ------------------------------------------------------------------ ask / tell
     def setup(self, ctx: TuningContext) -> None:
         super().setup(ctx)
+        if self.model_arg is None:
+            self._load(self._resolve(self._default_model(int(ctx.seed))))
         if ctx.parametrization is not None and ctx.parametrization.name != self.amap.parametrization:
             raise ConfigError(f"{self.name}: the model acts on {self.amap.parametrization!r}, the job "
                               f"uses {ctx.parametrization.name!r}; drop --parametrization")
@@ -188,12 +206,9 @@ class TD3Tuner(RLTuner):
 
 
 class _ILC:
-    """Mixin: default to the committed update-law model of the algorithm."""
+    """Mixin: default to the committed update-law models of the algorithm."""
 
-    algo: str
-
-    def __init__(self, model: str | Path | None = None) -> None:
-        super().__init__(model or f"{self.algo}-pathtuningilc-s0")  # type: ignore[call-arg]
+    _ilc_default = True
 
 
 class PPOILCTuner(_ILC, PPOTuner):
