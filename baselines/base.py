@@ -22,7 +22,7 @@ import numpy as np
 
 from ffgym.cell import RobotCell
 from ffgym.nominal import NominalModel
-from ffgym.parametrizations import Parametrization, make_parametrization
+from ffgym.parametrizations import Parametrization, for_cell
 from ffgym.record import FeedforwardSignals, Reference, RunRecord
 
 
@@ -72,16 +72,8 @@ class TuningContext:
 
 def parametrization_for_cell(name: str, cell: RobotCell, base: FeedforwardSignals | None = None,
                              **kwargs: object) -> Parametrization:
-    """Build a parametrisation on a cell; those that count in interpolation cycles (``fir``,
-    ``sequence``, ``bspline``) get the cell's controller."""
-    import inspect
-
-    from ffgym.parametrizations import parametrization_class
-
-    cls = parametrization_class(name)
-    if "controller" in inspect.signature(cls.__init__).parameters and "ipo_dt" not in kwargs:
-        kwargs.setdefault("controller", cell.controller)
-    return make_parametrization(name, cell.reference, cell.nominal, cell.interface, base, **kwargs)
+    """Build a parametrisation on a cell (see :func:`ffgym.parametrizations.for_cell`)."""
+    return for_cell(name, cell, base, **kwargs)
 
 
 class Tuner(ABC):

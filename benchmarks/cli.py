@@ -30,6 +30,8 @@ def _bench_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ffgym bench", description="Run a benchmark suite: task x tuner x seed jobs "
                 "with a plant-run budget; each finished job is written atomically to DIR/jobs.")
     p.add_argument("--suite", required=True, choices=sorted(SUITES))
+    p.add_argument("--tasks", help="comma-separated training tasks of the suite to keep "
+                   "(default: all)")
     p.add_argument("--tuners", help="comma-separated tuner names or module:Class (default: the "
                                     "suite's)")
     p.add_argument("--seeds", type=int, help="job seeds 0..N-1 (default: the suite's)")
@@ -73,8 +75,9 @@ def bench_main(argv: Sequence[str]) -> int:
 
     args = _bench_parser().parse_args(list(argv))
     tuners = [t.strip() for t in args.tuners.split(",") if t.strip()] if args.tuners else None
+    tasks = [t.strip() for t in args.tasks.split(",") if t.strip()] if args.tasks else None
     jobs = expand(args.suite, tuners, args.seeds, args.budget, args.parametrization,
-                  args.interface, args.scenario)
+                  args.interface, args.scenario, tasks=tasks)
     if args.check is not None and not args.check.is_file():
         raise FFGymError(f"check file {args.check} does not exist")
     outcome = harness.run_sweep(jobs, args.out, workers=args.workers, executor=args.executor,

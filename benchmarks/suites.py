@@ -171,9 +171,18 @@ def get_suite(name: str) -> Suite:
 
 def expand(suite: Suite | str, tuners: list[str] | None = None, seeds: int | None = None,
            budget: int | None = None, parametrization: str | None = None,
-           interface: str | None = None, scenario: str = "default") -> list[JobSpec]:
-    """All jobs of a suite: entries x tuners x seeds (seeds are 0..seeds-1)."""
+           interface: str | None = None, scenario: str = "default",
+           tasks: list[str] | None = None) -> list[JobSpec]:
+    """All jobs of a suite: entries x tuners x seeds (seeds are 0..seeds-1); ``tasks`` keeps
+    only the entries whose training task is listed (a paper method on its paper's paths)."""
     s = get_suite(suite) if isinstance(suite, str) else suite
+    if tasks:
+        unknown = sorted(set(tasks) - {e.task for e in s.entries})
+        if unknown:
+            raise ConfigError(f"suite {s.name!r} has no training task {', '.join(unknown)}; "
+                              f"its tasks: {', '.join(e.task for e in s.entries)}")
+        s = Suite(s.name, s.description, tuple(e for e in s.entries if e.task in tasks),
+                  s.tuners, s.seeds, s.budget)
     tuners = list(tuners) if tuners else list(s.tuners)
     n_seeds = s.seeds if seeds is None else seeds
     n_budget = s.budget if budget is None else budget

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Sequence as SequenceABC
 from dataclasses import dataclass
 from typing import Any
@@ -13,7 +12,7 @@ from ffgym.cell import RobotCell
 from ffgym.config import Interface, Scenario
 from ffgym.errors import ConfigError
 from ffgym.metrics import all_metrics
-from ffgym.parametrizations import Parametrization, parametrization_class
+from ffgym.parametrizations import Parametrization, for_cell
 from ffgym.paths import Task
 from ffgym.record import FeedforwardSignals, RunRecord
 
@@ -24,17 +23,8 @@ KINDS = ("line", "circle", "polyline", "composite")
 PLANES = ("horizontal", "vertical", "other")
 
 
-def build_parametrization(name: str, cell: RobotCell, base: FeedforwardSignals | None = None,
-                          **kwargs: Any) -> Parametrization:
-    """Build a parametrisation for a cell, passing ``controller=cell.controller`` to those
-    that take it (``fir``, ``precomp``, ``sequence``, ``bspline``)."""
-    cls = parametrization_class(name)
-    if "controller" in inspect.signature(cls.__init__).parameters and "controller" not in kwargs:
-        kwargs["controller"] = cell.controller
-    try:
-        return cls(cell.reference, cell.nominal, cell.interface, base, **kwargs)
-    except TypeError as e:  # unknown keyword
-        raise ConfigError(f"parametrization {name!r}: {e}") from None
+# one constructor for every caller (envs, harness, tuners)
+build_parametrization = for_cell
 
 
 def task_list(task: str | Task | SequenceABC[str | Task]) -> list[str | Task]:

@@ -11,12 +11,17 @@ build one with :func:`make_parametrization`.
 from __future__ import annotations
 
 import importlib
+import inspect
+from typing import TYPE_CHECKING, Any
 
 from ffgym.config import Interface
 from ffgym.errors import ConfigError
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.base import Parametrization
 from ffgym.record import FeedforwardSignals, Reference
+
+if TYPE_CHECKING:
+    from ffgym.cell import RobotCell
 
 PARAMETRIZATIONS: dict[str, str] = {
     "vff-poly": "ffgym.parametrizations.poly:VffPoly",
@@ -42,4 +47,21 @@ def make_parametrization(name: str, reference: Reference, nominal: NominalModel,
     return parametrization_class(name)(reference, nominal, interface, base, **kwargs)
 
 
-__all__ = ["PARAMETRIZATIONS", "Parametrization", "make_parametrization", "parametrization_class"]
+def for_cell(name: str, cell: "RobotCell", base: FeedforwardSignals | None = None,
+             **kwargs: Any) -> Parametrization:
+    """Build a parametrisation on a :class:`~ffgym.cell.RobotCell`. Those that count in
+    interpolation cycles or need the servo gains (``fir``, ``precomp``, ``sequence``,
+    ``bspline``) get ``controller=cell.controller`` unless told otherwise."""
+    cls = parametrization_class(name)
+    accepted = inspect.signature(cls.__init__).parameters
+    if "controller" in accepted and "controller" not in kwargs and "ipo_dt" not in kwargs:
+        kwargs["controller"] = cell.controller
+    takes_any = any(p.kind is p.VAR_KEYWORD for p in accepted.values())
+    unknown = sorted(k for k in kwargs if k not in accepted and not takes_any)
+    if unknown:
+        raise ConfigError(f"parametrization {name!r} takes no argument(s) {', '.join(unknown)}")
+    return cls(cell.reference, cell.nominal, cell.interface, base, **kwargs)
+
+
+__all__ = ["PARAMETRIZATIONS", "Parametrization", "for_cell", "make_parametrization",
+           "parametrization_class"]
