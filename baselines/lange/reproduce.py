@@ -150,21 +150,31 @@ def plot(recs: dict[str, RunRecord], out: Path) -> list[Path]:
             "fig6_feedforward.png": ("universal", "adapted-max-path"),
             "fig7_commands.png": ("commands-rms-joint", "commands-max-path")}
     ref = recs["standard"].reference
-    # the critical part: the circle (points beyond x = 0.93 m, i.e. the loop of path 1)
-    sel = ref.tcp[:, 0] > 0.93
-    geo = ref.geometry[ref.geometry[:, 0] > 0.93]
+    # the critical part: the loop of path 1 (desired TCP on its circle, centre and radius of
+    # ffgym.paths._lange_path1)
+    centre, radius = np.array([1.05, 0.12, 0.5]), 0.12
+    on_loop = np.abs(np.linalg.norm(ref.tcp - centre, axis=1) - radius) < 1e-6
+    geo = ref.geometry[np.abs(np.linalg.norm(ref.geometry - centre, axis=1) - radius) < 1e-6]
     paths = []
     for fname, names in figs.items():
         fig, ax = plt.subplots(figsize=(6, 6), constrained_layout=True)
-        mag = 50.0 if fname == "fig5_standard.png" else 200.0
-        ax.plot(geo[:, 0] * 1e3, geo[:, 1] * 1e3, "k-", lw=1.0, label="desired")
-        for name, marker in zip(names, ("*", "o")):
+        e_ps = {}
+        for name in names:
             r = recs[name]
             e = r.tcp - r.tcp_d
             t = r.tangent
-            e_p = e - np.einsum("ij,ij->i", e, t)[:, None] * t  # path error only
-            p = (r.tcp_d + mag * e_p)[sel[: r.n_samples]][::12] * 1e3
-            ax.plot(p[:, 0], p[:, 1], marker, ms=4, mfc="none",
+            e_ps[name] = e - np.einsum("ij,ij->i", e, t)[:, None] * t  # path error only
+        # one round magnification per figure: the largest shown error ~ a quarter of the radius
+        worst = max(np.linalg.norm(v[on_loop[: len(v)]], axis=1).max() for v in e_ps.values())
+        raw = 0.25 * radius / max(worst, 1e-9)
+        decade = 10 ** np.floor(np.log10(raw))
+        mag = float(max(f * decade for f in (1, 2, 5) if f * decade <= raw))
+        ax.plot(geo[:, 0] * 1e3, geo[:, 1] * 1e3, "k-", lw=1.0, label="desired")
+        for (name, e_p), style in zip(e_ps.items(), ("-", "--")):
+            r = recs[name]
+            sel = on_loop[: r.n_samples]
+            p = (r.tcp_d + mag * e_p)[sel] * 1e3
+            ax.plot(p[:, 0], p[:, 1], style, lw=1.2,
                     label=f"{name} (path error x{mag:g}, max {path_max_mm(r):.2f} mm)")
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm)")
