@@ -124,9 +124,9 @@ def _episode_logger(path: Path) -> Any:
                                                     self.locals["rewards"])):
                 self._ret[i] = self._ret.get(i, 0.0) + float(r)
                 if "objective_value" in info:
-                    self._w.writerow([self.num_timesteps, info.get("task"), float(r),
-                                      float(info["objective_value"]), bool(info.get("faulted")),
-                                      info.get("trial", 1)])
+                    self._w.writerow([self.num_timesteps, info.get("task"), f"{float(r):.5g}",
+                                      f"{float(info['objective_value']):.5g}",
+                                      int(bool(info.get("faulted"))), info.get("trial", 1)])
                 if done:
                     self._ret[i] = 0.0
             return True
