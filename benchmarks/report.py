@@ -16,6 +16,8 @@ sweep against such a file (``ffgym bench --check``).
 
 from __future__ import annotations
 
+import warnings
+
 import itertools
 from collections import defaultdict
 from pathlib import Path
@@ -101,10 +103,13 @@ def _plots(jobs: list[dict[str, Any]], folder: Path) -> dict[str, list[str]]:
             for i, c in enumerate(curves):
                 m[i, :len(c)] = c
             x = np.arange(1, n + 1)
-            med = np.nanmedian(m, axis=0)
+            # runs before a tuner's first scored trial (identification) are inf/NaN: no curve
+            with warnings.catch_warnings(), np.errstate(invalid="ignore"):
+                warnings.simplefilter("ignore", RuntimeWarning)
+                med = np.nanmedian(m, axis=0)
+                lo, hi = np.nanpercentile(m, 25, axis=0), np.nanpercentile(m, 75, axis=0)
             ax.plot(x, med, label=f"{tuner} ({len(curves)} seeds)")
-            ax.fill_between(x, np.nanpercentile(m, 25, axis=0), np.nanpercentile(m, 75, axis=0),
-                            alpha=0.2)
+            ax.fill_between(x, lo, hi, alpha=0.2)
         ax.axhline(std, color="k", ls="--", lw=0.8, label="standard (eval)")
         obj = group[0]["job"]["objective"]
         ax.set(xlabel="plant runs", ylabel=f"best {obj} so far ({UNITS.get(objective_metric(obj), '')})",

@@ -120,6 +120,8 @@ def probability_of_improvement(x: np.ndarray, y: np.ndarray, reps: int = 2000,
     if mx.shape[1] != my.shape[1]:
         raise ValueError("x and y need the same tasks (columns)")
     point = _poi(mx, my)
+    if not np.isfinite(point):  # no task in common: nothing to compare
+        return Interval(point, float("nan"), float("nan"))
     rng = np.random.default_rng(seed)
     boots = np.empty(reps)
     for r in range(reps):
