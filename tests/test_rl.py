@@ -152,5 +152,5 @@ def test_committed_models_load(algo: str) -> None:
     d = Path(__file__).parents[1] / "baselines/rl/models" / f"{algo}-pathtuning-s0"
     if not (d / "model.zip").exists():
         pytest.skip("no committed model")
-    t = make_tuner(algo)
+    t = make_tuner(algo, model=d.name)  # the default model is resolved per job seed in setup
     assert t.train_runs == json.loads((d / "meta.json").read_text())["train_runs"]

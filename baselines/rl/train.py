@@ -43,7 +43,7 @@ _FFGYM_KEYS = ("tasks", "interface", "objective", "scenario", "action_map", "env
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str) -> None:  # one line, exit 2 (ffgym.cli prints it)
-        raise ConfigError(f"ffgym train: {message}")
+        raise ConfigError(f"train: {message}")
 
 
 def _parser() -> argparse.ArgumentParser:
