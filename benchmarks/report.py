@@ -149,6 +149,14 @@ def _md(head: list[str], rows: list[list[str]]) -> list[str]:
         ["| " + " | ".join(r) + " |" for r in rows]
 
 
+def _runs_cell(tj: list[dict[str, Any]]) -> str:
+    """Mean plant runs per job; tuners trained beforehand (RL) show ``train + tune``."""
+    runs = f"{np.mean([j['n_runs'] for j in tj]):.0f}"
+    if tj and all("train_runs" in j for j in tj):
+        runs = f"{np.mean([j['train_runs'] for j in tj]):.0f}+{runs}"
+    return runs
+
+
 def suite_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
     lines: list[str] = []
     sj = [j for j in jobs if j["job"]["suite"] == suite]
@@ -178,7 +186,7 @@ def suite_tables(jobs: list[dict[str, Any]], suite: str) -> list[str]:
                              ",".join(map(str, budgets)), str(len(tj)), imp.fmt(1),
                              f"{tuned:.3f}"] +
                             [f"{stats.iqm(_values(tj, cond, m, 'imp')):.1f}" for m in HEADLINE if m != om] +
-                            [f"{np.mean([j['n_runs'] for j in tj]):.0f}", str(faults)])
+                            [_runs_cell(tj), str(faults)])
             lines += _md(head, rows)
             lines += _head_to_head(group, cond, om)
     failed = [j for j in sj if j["status"] != "ok"]
