@@ -57,6 +57,8 @@ class DriveTrain:
     cogging: tuple[float, ...]  # ripple amplitude / rated motor torque
     cogging_periods: tuple[int, ...]  # ripple periods per motor revolution
     coupling: tuple[tuple[float, ...], ...]  # K: motor angle = gear * (K @ q)
+    stiffness: tuple[float, ...] = ()  # N m/rad, gearbox torsional stiffness (joint side)
+    stiffness_damping: tuple[float, ...] = ()  # N m s/rad
     peak_factor: float = 3.0  # peak / rated motor torque
 
     @property
@@ -100,6 +102,9 @@ def _drives_from_toml(data: dict[str, Any]) -> DriveTrain:
         stribeck_velocity=col("stribeck_velocity"), encoder_bits=col("encoder_bits", int),
         cogging=col("cogging"), cogging_periods=col("cogging_periods", int),
         coupling=tuple(tuple(float(x) for x in row) for row in k),
+        stiffness=col("stiffness") if all("stiffness" in a for a in axes) else (),
+        stiffness_damping=(col("stiffness_damping")
+                           if all("stiffness_damping" in a for a in axes) else ()),
     )
 
 
@@ -107,7 +112,8 @@ def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
     """Plausible drive data for a URDF that ships none (e.g. UR5 from example-robot-data).
 
     Gear 100, rated motor torque = effort / (gear * peak factor), rotor inertia scaled with the
-    rated torque as in servo-motor catalogues (~1.6e-4 kg m^2 per N m), 4 % Coulomb friction.
+    rated torque as in servo-motor catalogues (~1.6e-4 kg m^2 per N m), 4 % Coulomb friction,
+    gearbox stiffness 1000 N m/rad per N m of peak torque (lightly damped).
     """
     n = len(effort)
     gear = np.full(n, 100.0)
@@ -120,6 +126,8 @@ def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
         stribeck_ratio=(1.4,) * n, stribeck_velocity=(0.05,) * n, encoder_bits=(20,) * n,
         cogging=(0.01,) * n, cogging_periods=(48,) * n,
         coupling=tuple(tuple(float(x) for x in row) for row in np.eye(n)),
+        stiffness=tuple(1000.0 * np.asarray(effort, float)),
+        stiffness_damping=tuple(1e-3 * 1000.0 * np.asarray(effort, float)),
     )
 
 
@@ -191,6 +199,10 @@ class Scenario:
     torque_noise: float = 0.003  # current-sensor noise std / rated motor torque
     velocity_noise: float = 0.02  # rad/s motor side, std of the speed-measurement noise
     delay_cycles: int = 1  # transport delay of commands to the drives, servo cycles
+    elasticity: bool = False  # gearbox elasticity: a motor-side degree of freedom per joint
+    # factor on drives.toml stiffness (damping ratio kept); above ~100 the gear resonances of
+    # the hand axes approach the physics rate and physics_dt must shrink
+    stiffness_scale: float = 1.0
 
     def replace(self, **changes: Any) -> "Scenario":
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
@@ -207,7 +219,7 @@ SCENARIOS: dict[str, Scenario] = {
     "default": Scenario(name="default"),
     "hard": Scenario(name="hard", friction_id_error=0.3, payload_mass_error=0.2,
                      payload_com_shift=0.05, link_error=0.08, gear_inertia=0.3,
-                     torque_noise=0.006, velocity_noise=0.05, delay_cycles=2),
+                     torque_noise=0.006, velocity_noise=0.05, delay_cycles=2, elasticity=True),
 }
 
 
@@ -234,6 +246,8 @@ class TrueParams:
     torque_noise: tuple[float, ...]  # N m std, motor side
     velocity_noise: float
     delay_cycles: int
+    stiffness: tuple[float, ...] | None = None  # N m/rad; None: rigid gears
+    stiffness_damping: tuple[float, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -268,6 +282,11 @@ def true_params(robot: RobotSpec, sc: Scenario) -> TrueParams:
         cogging_amplitude=tuple((np.asarray(d.cogging) * rated) if sc.cogging else np.zeros(n)),
         encoder_resolution=enc, torque_noise=tuple(sc.torque_noise * rated),
         velocity_noise=sc.velocity_noise, delay_cycles=sc.delay_cycles,
+        stiffness=tuple(sc.stiffness_scale * np.asarray(d.stiffness))
+        if sc.elasticity and d.stiffness else None,
+        stiffness_damping=tuple(np.sqrt(sc.stiffness_scale) * np.asarray(
+            d.stiffness_damping or 1e-3 * np.asarray(d.stiffness)))
+        if sc.elasticity and d.stiffness else None,
     )
 
 

@@ -12,7 +12,10 @@ given the scenario's true parameters:
 * joint Coulomb friction as MuJoCo ``frictionloss`` (a constraint, so stiction is exact),
   viscous friction as joint damping; the Stribeck rise of static friction is applied by
   updating ``frictionloss`` from the joint speed every servo cycle;
-* motor cogging as a torque ripple of the true rotor angle, applied every servo cycle.
+* motor cogging as a torque ripple of the true rotor angle, applied every servo cycle;
+* optionally (scenario ``elasticity``) elastic gears: a motor-side coordinate per joint on a
+  massless body, the gearbox as a spring-damper tendon between it and the link joint; the
+  encoders then measure the motors, not the links.
 
 The servo loop (:mod:`ffgym.servo`) runs in a numba-compiled kernel that calls ``mj_step``
 through ctypes, so one run costs little more than the bare physics (``benchmarks/perf.py``).
@@ -103,9 +106,27 @@ def build_mjmodel(robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig) -> tu
     G = robot.drives.motor_matrix()
     peak = robot.drives.peak_motor_torque()
     tau_c = 1.0 / (2 * np.pi * cfg.current_bandwidth_hz)
+    motor_side = names
+    if tp.stiffness is not None:
+        # elastic gears (Spong's reduced model): a motor-side coordinate per joint, phi (rad,
+        # joint units, = q for rigid gears), on a massless world-fixed body; the gearbox is a
+        # spring-damper tendon phi_i - q_i; the rotors drive phi, the links feel the springs
+        motor_side = []
+        for i, jn in enumerate(names):
+            rotor = spec.worldbody.add_body(name=f"rotor{i + 1}")
+            rotor.mass, rotor.inertia, rotor.explicitinertial = 1e-6, [1e-9] * 3, True
+            jr = rotor.add_joint(name=f"{jn}_motor", type=mujoco.mjtJoint.mjJNT_HINGE)
+            jr.armature = 1e-6
+            motor_side.append(jr.name)
+            gear = spec.add_tendon(name=f"gear{i + 1}")
+            gear.wrap_joint(jr.name, 1.0)
+            gear.wrap_joint(jn, -1.0)
+            gear.stiffness = np.array([tp.stiffness[i], 0.0, 0.0])  # linear term only
+            gear.damping = np.array([tp.stiffness_damping[i], 0.0, 0.0])
+            gear.springlength = np.array([0.0, 0.0])
     for i in range(len(names)):
         ten = spec.add_tendon(name=f"motor{i + 1}")
-        for jn, c in zip(names, G[i]):
+        for jn, c in zip(motor_side, G[i]):
             if c != 0.0:
                 ten.wrap_joint(jn, float(c))
         ten.armature = tp.motor_inertia[i]
@@ -131,7 +152,7 @@ def build_mjmodel(robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig) -> tu
 def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, tcp_pos, frictionloss, qfrc_applied,
                   G, Ginv, kp, kv, ki, tau_max, dt, alpha, integ0, th_c, w_ff, tau_ff,
                   enc_res, vel_noise, tau_noise, coulomb, static, v_s, cog_amp, cog_per, cog_phase,
-                  substeps, ferr_lim, speed_lim, vff_shift, tff_shift,
+                  substeps, ferr_lim, speed_lim, vff_shift, tff_shift, mo,
                   out_q, out_qd, out_tcp, out_th, out_w, out_tau_cmd, out_tau):
     n_samples, n = th_c.shape
     integ = integ0.copy()
@@ -159,7 +180,7 @@ def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, t
         for i in range(n):
             th = 0.0
             for j in range(n):
-                th += G[i, j] * qpos[j]
+                th += G[i, j] * qpos[mo + j]  # mo = 0 (rigid gears) or n (elastic)
             if enc_res[i] > 0.0:
                 th = np.round(th / enc_res[i]) * enc_res[i]
             th_meas[i] = th
@@ -217,14 +238,14 @@ def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, t
                 any_cog = True
                 th = 0.0
                 for j in range(n):
-                    th += G[i, j] * qpos[j]
+                    th += G[i, j] * qpos[mo + j]
                 cog[i] = cog_amp[i] * np.sin(cog_per[i] * th + cog_phase[i])
         if any_cog:
             for j in range(n):
                 s = 0.0
                 for i in range(n):
                     s += G[i, j] * cog[i]
-                qfrc_applied[j] = s
+                qfrc_applied[mo + j] = s
         for _ in range(substeps):
             mj_step(ma, da)
         mj_kinematics(ma, da)
@@ -264,6 +285,8 @@ class Plant:
         self.cog_phase = np.random.default_rng(scenario.link_error_seed + 1).uniform(0, 2 * np.pi, n)
         self.tau_max = robot.drives.peak_motor_torque()
         self.speed_limit = controller.overspeed_factor * np.asarray(robot.drives.joint_speed)
+        # index of the first motor-side dof in qpos: 0 with rigid gears, n with elastic ones
+        self.motor_offset = n if self.true.stiffness is not None else 0
         self._local = threading.local()
 
     def _workspace(self) -> _Workspace:
@@ -296,13 +319,18 @@ class Plant:
         ws = self._workspace()
         m, d = ws.model, ws.data
         mujoco.mj_resetData(m, d)
-        m.dof_frictionloss[:] = tp.coulomb
+        m.dof_frictionloss[:n] = tp.coulomb
         q0 = self.Ginv @ th_c[0]
-        d.qpos[:] = q0
+        d.qpos[:n] = q0
         mujoco.mj_forward(m, d)
         # before the motion the controller has held the robot still: its integrator carries
         # the holding torque not provided by the feedforward, the current loop is settled
-        hold = self.Ginv.T @ d.qfrc_bias
+        gravity = d.qfrc_bias[:n].copy()
+        if self.motor_offset:
+            # elastic gears carry the gravity load: the rotors stand ahead by tau_g / k
+            d.qpos[n:] = q0 + gravity / np.asarray(tp.stiffness)
+            mujoco.mj_forward(m, d)
+        hold = self.Ginv.T @ gravity
         integ0 = hold - tau_ff[0]
         d.act[:] = hold
         d.ctrl[:] = hold
@@ -320,7 +348,7 @@ class Plant:
             np.asarray(tp.stribeck_velocity, float), np.asarray(tp.cogging_amplitude, float),
             np.asarray(self.robot.drives.cogging_periods, float), self.cog_phase,
             cfg.substeps, cfg.following_error_limit, self.speed_limit,
-            -cfg.vff_delay_cycles, cfg.tff_lead_cycles,
+            -cfg.vff_delay_cycles, cfg.tff_lead_cycles, self.motor_offset,
             out["q"], out["qd"], out_tcp, out["th"], out["w"], out["tau_cmd"], out["tau"])
         fault = fault_time = None
         if code:

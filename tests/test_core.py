@@ -268,3 +268,22 @@ def test_cli_tasks_lists_every_task() -> None:
     assert {r["task"] for r in rows} == set(TASKS)
     lin = next(r for r in rows if r["task"] == "linear")
     assert float(lin["length_m"]) == pytest.approx(1.4) and float(lin["speed_m_s"]) == 1.5
+
+
+# ----------------------------------------------------------------- joint elasticity (hard)
+
+
+def test_elastic_gears_deflect_and_stiff_limit_is_rigid() -> None:
+    rigid = RobotCell.make("linear", "default")
+    base = get_scenario("default")
+    stiff = RobotCell.make("linear", base.replace(name="stiff", elasticity=True, stiffness_scale=30.0))
+    soft = RobotCell.make("linear", base.replace(name="elastic", elasticity=True))
+    r_rigid, r_stiff, r_soft = (c.run("standard", seed=0) for c in (rigid, stiff, soft))
+    assert soft.plant.model.nv == 12 and rigid.plant.model.nv == 6
+    m_rigid, m_stiff = all_metrics(r_rigid)["rmse"], all_metrics(r_stiff)["rmse"]
+    assert abs(m_stiff - m_rigid) < 0.03 * m_rigid  # 30x stiffer gears behave like rigid ones
+    # the encoders sit on the motors: with elastic gears they no longer see the link deflection
+    gap_soft = np.abs(r_soft.q_meas - r_soft.q).max()
+    gap_rigid = np.abs(r_rigid.q_meas - r_rigid.q).max()
+    assert gap_soft > 20 * gap_rigid and gap_soft > 1e-4
+    assert r_soft.fault is None
