@@ -199,7 +199,7 @@ def test_failing_tuner_recorded_and_counted() -> None:
     assert r["n_runs"] == 1 and len(r["trials"]) == 1  # the run it caused is still logged
 
 
-@pytest.mark.slow  # starting a Ray cluster takes ~30 s on a busy 2-core machine
+# Ray is in the CI install (extra "ray"); the test skips where it is not installed
 def test_ray_executor_matches_local(smoke: tuple[Path, subprocess.CompletedProcess],
                                     tmp_path: Path) -> None:
     pytest.importorskip("ray")
