@@ -138,7 +138,8 @@ _OTHER_PATHS = ("lange-path1", "linear", "circle", "circle-h40-0.6", "circle-v30
 # one perturbation at a time, magnitudes of the ``hard`` scenario (ffgym.config)
 ROBUSTNESS_CONDITIONS: tuple[Condition, ...] = (
     Condition("payload", "linear", scenario=(("payload_com_shift", 0.05), ("payload_mass_error", 0.2))),
-    Condition("friction", "linear", scenario=(("friction_id_error", 0.3),)),
+    # the plant's friction changes (wear, temperature) after tuning; the nominal model does not
+    Condition("friction", "linear", scenario=(("friction_scale", 1.3),)),
     Condition("noise", "linear", scenario=(("torque_noise", 0.006), ("velocity_noise", 0.05))),
     Condition("delay", "linear", scenario=(("delay_cycles", 2),)),
     Condition("gain", "linear", controller=(("kp_scale", 0.8), ("velocity_bandwidth_scale", 0.8))),

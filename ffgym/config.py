@@ -189,6 +189,8 @@ class Scenario:
     friction: bool = True  # Coulomb + viscous joint friction (drives.toml values)
     stribeck: bool = True  # static friction above Coulomb near zero speed
     friction_id_error: float = 0.15  # nominal friction = true * (1 - e): identification bias
+    friction_scale: float = 1.0  # true friction = drives.toml * this (wear, temperature); the
+    # nominal model keeps what was identified on the drives.toml plant
     payload_mass_error: float = 0.07  # true payload mass = nominal * (1 + e)
     payload_com_shift: float = 0.02  # m, true payload COM further out along the flange axis
     link_error: float = 0.03  # relative std of link mass / inertia errors (fixed draw)
@@ -265,7 +267,7 @@ def true_params(robot: RobotSpec, sc: Scenario) -> TrueParams:
     n = d.n
     rng = np.random.default_rng(sc.link_error_seed)
     scale = 1.0 + sc.link_error * rng.standard_normal(n)
-    fr = 1.0 if sc.friction else 0.0
+    fr = sc.friction_scale if sc.friction else 0.0
     coulomb = fr * np.asarray(d.coulomb)
     static = coulomb * (np.asarray(d.stribeck_ratio) if sc.stribeck else 1.0)
     pl = robot.payload
