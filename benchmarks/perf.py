@@ -9,7 +9,9 @@
 * ``batch_runs_per_s``: runs per second with one thread per core (the kernel releases the GIL),
   and ``batch_scaling``: that rate over the single-thread rate divided by the core count;
 * ``env_steps_per_s`` / ``env_overhead_pct``: the Gymnasium env on top of a bare run (if the
-  envs are installed).
+  envs are installed);
+* ``record_mb``: memory of one RunRecord's arrays (what a tuner keeps per trial), and
+  ``max_rss_mb``: the process's peak resident memory at the end.
 All figures are ratios measured in one process, so machine noise largely cancels.
 """
 
@@ -18,6 +20,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -65,6 +68,8 @@ def measure(task: str = "linear", repeat: int = 7) -> dict[str, float]:
         t0 = time.perf_counter()
         list(pool.map(lambda s: plant.run(ref, sig, seed=s), seeds))
         batch_s = time.perf_counter() - t0
+    rec = plant.run(ref, sig, seed=2)
+    record_bytes = sum(v.nbytes for v in vars(rec).values() if isinstance(v, np.ndarray))
     out = {
         "task": task, "samples": ref.n_samples, "physics_steps": n_steps,
         "run_wall_s": run_s, "physics_wall_s": phys_s, "ratio": run_s / phys_s,
@@ -79,6 +84,8 @@ def measure(task: str = "linear", repeat: int = 7) -> dict[str, float]:
         env = measure_env_overhead()
         out["env_steps_per_s"] = env["env_steps_per_s"]
         out["env_overhead_pct"] = env["overhead_pct"]
+    out["record_mb"] = record_bytes / 2**20
+    out["max_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return out
 
 
