@@ -15,10 +15,11 @@ from ffgym.metrics import all_metrics  # noqa: E402
 from ffgym.record import RunRecord  # noqa: E402
 
 
-def magnification(rec: RunRecord) -> float:
-    """A round factor (1, 2, 5 x 10^k) that makes the largest XY error ~15 % of the path's extent."""
+def magnification(rec: RunRecord, *others: RunRecord) -> float:
+    """A round factor (1, 2, 5 x 10^k) that makes the largest XY error of all the given runs
+    ~15 % of the path's extent."""
     extent = np.ptp(rec.reference.geometry[:, :2], axis=0).max()
-    err = np.linalg.norm((rec.tcp - rec.tcp_d)[:, :2], axis=1).max()
+    err = max(np.linalg.norm((r.tcp - r.tcp_d)[:, :2], axis=1).max() for r in (rec, *others))
     raw = 0.15 * extent / err if err > 0 else 1.0
     if raw <= 1:
         return 1.0
@@ -47,7 +48,7 @@ def run_figure(rec: RunRecord, title: str | None = None, records: dict[str, RunR
         if j == 0 and len(runs) > 1:
             ax.legend(fontsize=7)
     ax = fig.add_subplot(grid[:, 2:])
-    mag = magnification(rec)
+    mag = magnification(rec, *runs.values())
     geo = rec.reference.geometry
     ax.plot(geo[:, 0] * 1e3, geo[:, 1] * 1e3, color="k", lw=1.2, label="desired")
     for label, r in runs.items():
