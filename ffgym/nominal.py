@@ -118,9 +118,9 @@ class NominalModel:
         return qs
 
     def min_singular_value(self, q: np.ndarray) -> float:
-        J = self.jacobian(q)
-        # scale angular rows by a 1 m lever so both parts are comparable
-        return float(np.linalg.svd(J, compute_uv=False).min())
+        """Smallest singular value of the TCP Jacobian (linear rows in m, angular rows in rad:
+        mixed units, used only as a singularity alarm with a small threshold)."""
+        return float(np.linalg.svd(self.jacobian(q), compute_uv=False).min())
 
     # ------------------------------------------------------------------ dynamics
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
