@@ -26,6 +26,7 @@ DELEGATED: dict[str, str] = {
     "bench": "benchmarks.cli:bench_main",
     "report": "benchmarks.cli:report_main",
     "train": "baselines.rl.train:main",
+    "iso9283": "ffgym.iso9283:main",
 }
 REPRODUCE: dict[str, str] = {
     "pre-compensation": "baselines.precomp.reproduce:main",
