@@ -471,8 +471,8 @@ def _cmd_cr(res: dict[str, Any]) -> str:
 
 
 def save_plot(res: dict[str, Any], path: str, cube: IsoCube = DEFAULT_CUBE) -> None:
-    """Left: the test paths in the test plane with the first cycle at 100 % speed, error
-    magnified; right: AT_p per path and speed."""
+    """Left: the test paths in the test plane (projected) with the attained points of the first
+    cycle at 100 % speed, path error magnified; right: AT_p per path and speed."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -483,18 +483,18 @@ def save_plot(res: dict[str, Any], path: str, cube: IsoCube = DEFAULT_CUBE) -> N
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.2), constrained_layout=True)
     recs: dict[tuple[str, float], RunRecord] = res.get("_records", {})
     top = {name: r for (name, frac), r in recs.items() if frac == max(f for (_, f) in recs)}
-    errs = [np.linalg.norm(r.tcp - r.tcp_d, axis=1).max() for r in top.values()]
-    mag = 1.0
-    if errs and max(errs) > 0:
-        raw = 0.03 * cube.edge / max(errs)
-        mag = float(10 ** np.floor(np.log10(raw))) if raw > 1 else 1.0
-    for name, r in top.items():
-        geo = r.reference.geometry - c
+    # path error in the normal planes (what AT_p measures), not the time-aligned error
+    att = {name: attained_points([r]) for name, r in top.items()}
+    err = max((np.linalg.norm(a.attained[0] - a.command, axis=1).max() for a in att.values()),
+              default=0.0)
+    raw = 0.08 * cube.edge / err if err > 0 else 1.0
+    decade = 10 ** np.floor(np.log10(raw)) if raw > 1 else 1.0
+    mag = float(max(f * decade for f in (1, 2, 5) if f * decade <= raw)) if raw > 1 else 1.0
+    for name, a in att.items():
+        geo = top[name].reference.geometry - c
         ax.plot(geo @ u * MM, geo @ w * MM, "k", lw=0.8)
-        e = r.tcp - r.tcp_d
-        # attained = command point + magnified in-plane error
-        pp = r.tcp_d - c + mag * e
-        ax.plot(pp @ u * MM, pp @ w * MM, lw=0.9, label=f"{name} (error x{mag:g})")
+        pp = a.command - c + mag * (a.attained[0] - a.command)
+        ax.plot(pp @ u * MM, pp @ w * MM, lw=0.9, label=f"{name} (path error x{mag:g})")
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("u across the edges (mm)")
     ax.set_ylabel("w along the edges (mm)")
