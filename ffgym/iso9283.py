@@ -44,7 +44,7 @@ from ffgym.record import RunRecord
 
 MM = 1e3
 RATED_SPEED = 1.5  # m/s: the first paper's path speed; every test path is within the joint
-# speed limits at this speed (worst: joint 2 at 84 % of its limit on the corner path)
+# speed limits at this speed (worst: joint 2 at 79 % of its limit, large circle and corners)
 SPEED_FRACTIONS: tuple[float, ...] = (1.0, 0.5, 0.1)
 CORNER_BLEND = 0.005  # m: blend radius of the corner path (blend = 0 would stop at the corners)
 PATH_NAMES: tuple[str, ...] = ("line", "circle-large", "circle-small", "corners")
