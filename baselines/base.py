@@ -67,13 +67,7 @@ class TuningContext:
         return self.cell.nominal
 
     def parametrization_for(self, cell: RobotCell, base: FeedforwardSignals | None = None) -> Parametrization:
-        return parametrization_for_cell(self.parametrization.name, cell, base)
-
-
-def parametrization_for_cell(name: str, cell: RobotCell, base: FeedforwardSignals | None = None,
-                             **kwargs: object) -> Parametrization:
-    """Build a parametrisation on a cell (see :func:`ffgym.parametrizations.for_cell`)."""
-    return for_cell(name, cell, base, **kwargs)
+        return for_cell(self.parametrization.name, cell, base)
 
 
 class Tuner(ABC):

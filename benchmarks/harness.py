@@ -25,7 +25,7 @@ from typing import Any, Callable, Iterable
 
 import numpy as np
 
-from baselines.base import Trial, Tuner, TuningContext, parametrization_for_cell
+from baselines.base import Trial, Tuner, TuningContext
 from baselines.registry import make_tuner, tuner_class
 from benchmarks import results as res
 from benchmarks.suites import SUMMARY_METRICS, Condition, JobSpec
@@ -33,7 +33,7 @@ from ffgym.cell import RobotCell
 from ffgym.config import get_scenario
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import all_metrics, objective
-from ffgym.parametrizations import Parametrization, parametrization_class
+from ffgym.parametrizations import Parametrization, for_cell, parametrization_class
 from ffgym.paths import get_task
 from ffgym.record import FeedforwardSignals, RunRecord
 
@@ -145,7 +145,7 @@ def _execute(spec: JobSpec, cells: dict[str, RobotCell], param: Parametrization 
     else:
         if param is None:
             raise ConfigError(f"tuner {spec.tuner!r} asked for params but has no parametrisation")
-        p = param if task == spec.task else parametrization_for_cell(param.name, cell)
+        p = param if task == spec.task else for_cell(param.name, cell)
         params, clipped = p.clip(trial.params)
         sig = p.decode(params)
     seed = trial_seed(spec.seed, budget.used)
@@ -180,7 +180,7 @@ def run_job(spec: JobSpec) -> dict[str, Any]:
         needs = getattr(tuner, "needs_parametrization", True)
         out["parametrization"] = pname if needs else None
         try:
-            param: Parametrization | None = parametrization_for_cell(pname, cell)
+            param: Parametrization | None = for_cell(pname, cell)
         except (ConfigError, ImportError, AttributeError):
             if needs:
                 raise

@@ -112,9 +112,13 @@ METRICS: dict[str, Callable[[RunRecord], Any]] = {
 }
 
 
+def _rms_over_joints(per_joint: list[float]) -> float:
+    return float(np.sqrt(np.mean(np.square(per_joint))))
+
+
 def rmse(rec: RunRecord) -> float:
     """Objective ``rmse``: root mean square over joints of ``joint_rmse_mrad``."""
-    return float(np.sqrt(np.mean(np.square(joint_rmse_mrad(rec)))))
+    return _rms_over_joints(joint_rmse_mrad(rec))
 
 
 OBJECTIVES: dict[str, Callable[[RunRecord], float]] = {"rmse": rmse, "max_path_error": path_max_mm}
@@ -123,7 +127,7 @@ OBJECTIVES: dict[str, Callable[[RunRecord], float]] = {"rmse": rmse, "max_path_e
 def all_metrics(rec: RunRecord) -> dict[str, Any]:
     """Every metric by its machine-readable name, plus the objectives and ``fault``."""
     out: dict[str, Any] = {name: fn(rec) for name, fn in METRICS.items()}
-    out["rmse"] = float(np.sqrt(np.mean(np.square(out["joint_rmse_mrad"]))))
+    out["rmse"] = _rms_over_joints(out["joint_rmse_mrad"])
     out["max_path_error"] = out["path_max_mm"]
     out["fault"] = rec.fault
     return out

@@ -158,15 +158,19 @@ def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, t
     integ = integ0.copy()
     th_prev = np.zeros(n)
     w_f = np.zeros(n)
+    th_true = np.zeros(n)
     th_meas = np.zeros(n)
     pending = ctrl.copy()
     e = np.zeros(n)
-    tau = np.zeros(n)
     cog = np.zeros(n)
+    # which effects are on is fixed for the run: decide once, not every cycle
     stribeck = False
+    any_cog = False
     for i in range(n):
         if static[i] > coulomb[i]:
             stribeck = True
+        if cog_amp[i] > 0.0:
+            any_cog = True
     mj_kinematics(ma, da)
     for k in range(n_samples):
         # ---- measurement of the state at t_k (true state recorded alongside)
@@ -181,6 +185,7 @@ def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, t
             th = 0.0
             for j in range(n):
                 th += G[i, j] * qpos[mo + j]  # mo = 0 (rigid gears) or n (elastic)
+            th_true[i] = th  # true rotor angle (cogging below)
             if enc_res[i] > 0.0:
                 th = np.round(th / enc_res[i]) * enc_res[i]
             th_meas[i] = th
@@ -231,16 +236,9 @@ def _servo_kernel(mj_step, mj_kinematics, ma, da, qpos, qvel, ctrl, act_force, t
             for i in range(n):
                 r = qvel[i] / v_s[i]
                 frictionloss[i] = coulomb[i] + (static[i] - coulomb[i]) * np.exp(-r * r)
-        any_cog = False
-        for i in range(n):
-            cog[i] = 0.0
-            if cog_amp[i] > 0.0:
-                any_cog = True
-                th = 0.0
-                for j in range(n):
-                    th += G[i, j] * qpos[mo + j]
-                cog[i] = cog_amp[i] * np.sin(cog_per[i] * th + cog_phase[i])
         if any_cog:
+            for i in range(n):
+                cog[i] = cog_amp[i] * np.sin(cog_per[i] * th_true[i] + cog_phase[i])
             for j in range(n):
                 s = 0.0
                 for i in range(n):

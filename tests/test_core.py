@@ -48,13 +48,17 @@ def test_urdf_matches_generator() -> None:
     assert (ROOT / "ffgym/robots/ffr14/ffr14.urdf").read_text() == urdf_text()
 
 
+def _true_and_nominal(scenario: str):
+    """The robot, its true MuJoCo model + data, and its nominal model in one scenario."""
+    robot = load_robot()
+    sc = get_scenario(scenario)
+    model, _ = build_mjmodel(robot, true_params(robot, sc), get_controller("siasun"))
+    return robot, model, mujoco.MjData(model), NominalModel.for_scenario(robot, sc)
+
+
 def test_mujoco_inverse_dynamics_equals_pinocchio_rnea() -> None:
     """True plant with all effects off == nominal model, to 1e-6 relative, on random states."""
-    robot = load_robot()
-    sc = get_scenario("ideal")
-    model, _ = build_mjmodel(robot, true_params(robot, sc), get_controller("siasun"))
-    data = mujoco.MjData(model)
-    nominal = NominalModel.for_scenario(robot, sc)
+    robot, model, data, nominal = _true_and_nominal("ideal")
     rng = np.random.default_rng(1)
     for _ in range(20):
         q = rng.uniform(nominal.lower, nominal.upper) * 0.8
@@ -68,11 +72,7 @@ def test_mujoco_inverse_dynamics_equals_pinocchio_rnea() -> None:
 
 def test_default_scenario_differs_from_nominal() -> None:
     """The gap is real in 'default': payload, links and rotor inertia differ."""
-    robot = load_robot()
-    sc = get_scenario("default")
-    model, _ = build_mjmodel(robot, true_params(robot, sc), get_controller("siasun"))
-    data = mujoco.MjData(model)
-    nominal = NominalModel.for_scenario(robot, sc)
+    robot, model, data, nominal = _true_and_nominal("default")
     q = np.asarray(robot.home)
     data.qpos[:] = q
     data.qvel[:] = 0

@@ -30,11 +30,12 @@ from typing import Any
 
 import numpy as np
 
-from baselines.base import Trial, Tuner, TuningContext, parametrization_for_cell
+from baselines.base import Trial, Tuner, TuningContext
 from baselines.rl.common import MODEL_FILE, VECNORM_FILE, ActionMap, read_meta
 from ffgym.cell import RobotCell
 from ffgym.envs.common import descriptor, run_info
 from ffgym.errors import ConfigError
+from ffgym.parametrizations import for_cell
 from ffgym.record import FeedforwardSignals, RunRecord
 
 MODELS_DIR = Path(__file__).parent / "models"
@@ -135,7 +136,7 @@ class RLTuner(Tuner):
 
     def _params(self, cell: RobotCell, action: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Policy action -> (normalised u, physical params) of the parametrisation on ``cell``."""
-        p = parametrization_for_cell(self.amap.parametrization, cell)
+        p = for_cell(self.amap.parametrization, cell)
         u = self.amap.to_normalized(action, list(p.names))
         return u, p.denormalize(u)
 
@@ -181,7 +182,7 @@ class RLTuner(Tuner):
         same = cell is self.ctx.cell
         action = self._best_action if same else self._first_action(cell)
         u, params = self._params(cell, action)
-        return parametrization_for_cell(self.amap.parametrization, cell).decode(params)
+        return for_cell(self.amap.parametrization, cell).decode(params)
 
 
 class PPOTuner(RLTuner):

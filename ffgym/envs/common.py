@@ -23,10 +23,6 @@ KINDS = ("line", "circle", "polyline", "composite")
 PLANES = ("horizontal", "vertical", "other")
 
 
-# one constructor for every caller (envs, harness, tuners)
-build_parametrization = for_cell
-
-
 def task_list(task: str | Task | SequenceABC[str | Task]) -> list[str | Task]:
     if isinstance(task, (str, Task)):
         return [task]
@@ -75,7 +71,7 @@ def make_slots(tasks: list[str | Task], scenario: str | Scenario, interface: Int
     slots = []
     for t in tasks:
         cell = RobotCell.make(t, scenario=scenario, interface=interface, robot=robot)
-        p = build_parametrization(parametrization, cell, **(parametrization_kwargs or {}))
+        p = for_cell(parametrization, cell, **(parametrization_kwargs or {}))
         slots.append(TaskSlot(cell=cell, param=p, descriptor=descriptor(cell)))
     ifaces = {s.cell.interface for s in slots}
     if len(ifaces) > 1:
