@@ -46,6 +46,19 @@ def _int_at_least(lo: int) -> Any:
     return parse
 
 
+def positive_float(text: str) -> float:
+    """argparse ``type=`` for magnitudes that must be finite and above 0."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (v > 0 and v < float("inf")):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text}")
+    return v
+
+
+positive_float.__name__ = "number > 0"
+
 #: argparse ``type=`` for seeds and counts that may be 0
 nonnegative_int = _int_at_least(0)
 #: argparse ``type=`` for counts that must be at least 1

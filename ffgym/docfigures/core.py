@@ -53,6 +53,9 @@ BLOCKS: dict[str, Block] = {
     "xgboost-ilc-tables": Block("docs/xgboost_ilc.md", papers.xgboost_ilc_tables_block),
     "pre-compensation-tables": Block("docs/precomp.md", papers.precomp_tables_block),
     "lange-tables": Block("docs/lange.md", papers.lange_tables_block),
+    "lange-order": Block("docs/lange.md", papers.lange_order_block),
+    "lange-smoothing": Block("docs/lange.md", papers.lange_smoothing_block),
+    "lange-fir-fit": Block("docs/lange.md", papers.lange_fir_fit_block),
 }
 
 _PATTERN = (

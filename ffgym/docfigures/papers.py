@@ -140,6 +140,92 @@ def lange_tables_block(repo: Repo) -> str:
     return fenced(format_text(repo.load("lange")))
 
 
+#: the rows of the ordering table of docs/lange.md (Table 1's path-1 maxima)
+LANGE_ORDER: tuple[tuple[str, str], ...] = (
+    ("standard", "standard"),
+    ("universal", "universal (trained on path 2)"),
+    ("adapted-rms-joint", "adapted, rms-joint"),
+    ("adapted-max-joint", "adapted, max-joint"),
+    ("adapted-rms-path", "adapted, rms-path"),
+    ("adapted-max-path", "adapted, max-path"),
+    ("commands-rms-joint", "learned commands, rms-joint"),
+    ("commands-max-path", "learned commands, max-path"),
+)
+
+
+def lange_order_block(repo: Repo) -> str:
+    """Path 1's maximal path error per controller, paper / encoders / true motion
+    (``docs/results/lange.json``)."""
+    rows = {r["controller"]: r for r in repo.load("lange")["rows"]}
+    lines = [
+        "| controller | paper | ours, encoders | ours, true motion |",
+        "|---|---|---|---|",
+    ]
+    for key, label in LANGE_ORDER:
+        r = rows[key]
+        lines.append(
+            f"| {label} | {r['paper_path1_max_mm']:.3f} | {r['path1_max_encoder_mm']:.3f} | "
+            f"{r['path1_max_mm']:.3f} |"
+        )
+    return "\n".join(lines)
+
+
+#: the smoothing sweep of docs/lange.md: (file of docs/results, smooth_factor); the default
+#: (3) is ``lange.json`` itself
+LANGE_SMOOTHING: tuple[tuple[str, str], ...] = (
+    ("lange-smooth-0.3", "0.3"),
+    ("lange-smooth-1", "1"),
+    ("lange", "3 (default)"),
+    ("lange-smooth-10", "10"),
+)
+
+
+def lange_smoothing_block(repo: Repo) -> str:
+    """The second paper's three gains for each smoothing of the learned commands
+    (``ffgym reproduce lange --json --smooth-factor X``)."""
+    lines = [
+        "| `--smooth-factor` | universal | adapted max-path | commands max-path | "
+        "commands max-path, path 1 max (mm, encoders) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, label in LANGE_SMOOTHING:
+        d = repo.load(name)
+        ratio = {b["case"].rsplit(", ", 1)[-1]: b["ratio"] for b in d["bands"]}
+        cm = next(r for r in d["rows"] if r["controller"] == "commands-max-path")
+        lines.append(
+            f"| {label} | {ratio['universal']:.2f}x | {ratio['adapted-max-path']:.2f}x | "
+            f"{ratio['commands-max-path']:.2f}x | {cm['path1_max_encoder_mm']:.3f} |"
+        )
+    return "\n".join(lines)
+
+
+#: the ``--fir-fit`` runs of docs/lange.md: (file of docs/results, column head)
+LANGE_FIR_FITS: tuple[tuple[str, str], ...] = (
+    ("lange-fir-fit-ideal", "`kr6`, ideal plant"),
+    ("lange-fir-fit-ideal-ffr14", "`ffr14`, ideal plant"),
+    ("lange-fir-fit-default", "`kr6`, default plant"),
+)
+
+
+def lange_fir_fit_block(repo: Repo) -> str:
+    """Path 1's maximal path error (encoders) of each in-sample FIR fit, with its gain over the
+    standard controller (``ffgym reproduce lange --fir-fit --json``)."""
+    runs = [{r["fit"]: r for r in repo.load(name)["rows"]} for name, _ in LANGE_FIR_FITS]
+    lines = [
+        "| FIR structure, fitted in sample (path 1 max, mm, encoders) | "
+        + " | ".join(head for _, head in LANGE_FIR_FITS)
+        + " |",
+        "|---|" + "---|" * len(LANGE_FIR_FITS),
+    ]
+    for fit in runs[0]:
+        cells = []
+        for rows in runs:
+            v, std = rows[fit]["path1_max_encoder_mm"], rows["standard"]["path1_max_encoder_mm"]
+            cells.append(f"{v:.2f}" + ("" if fit == "standard" else f" ({std / v:.1f}x)"))
+        lines.append(f"| {fit} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def _all_bands(repo: Repo) -> list[dict[str, Any]]:
     return [
         b for name in ("xgboost-ilc", "pre-compensation", "lange") for b in repo.load(name)["bands"]
@@ -198,9 +284,21 @@ def draws_block(repo: Repo) -> str:
     from ffgym.benchmarks.experiments.bands import format_draws
 
     d = repo.load("bands-draws")
-    return format_draws(d) + (
-        f"\n\nScenario `{d['base']}`, seed {d['seed']}, plant draws "
-        f"{', '.join(map(str, d['plant_seeds']))} beside the reference draw."
+    counts = []
+    for name, bands in d["table"].items():
+        gains = [b for b in bands if "/ paper" not in b["case"]]
+        starts = [b for b in bands if "/ paper" in b["case"]]
+        counts.append(
+            f"{name}: {sum(b['ok'] for b in gains)} of {len(gains)} gain rows, "
+            f"{sum(b['ok'] for b in starts)} of {len(starts)} starting points"
+        )
+    note = f"\n\n{d['note']}." if d.get("note") else ""
+    return (
+        format_draws(d) + f"\n\nScenario `{d['base']}`, seed {d['seed']}, plant draws "
+        f"{', '.join(map(str, d['plant_seeds']))} beside the reference draw. In band: "
+        + "; ".join(counts)
+        + "."
+        + note
     )
 
 

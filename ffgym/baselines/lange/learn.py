@@ -63,12 +63,17 @@ class LangeConfig:
     excitation: float = 2e-3
     bias_drift: float = 1e-2
     step_factor: float = 2.0
-    smooth_factor: float = 1.0
+    # the paper smooths the commands "to assure convergence in spite of model inaccuracies" and
+    # gives no amount: this is the lightest smoothing past which the learned commands of path 1
+    # stop improving (the sweep in docs/lange.md); 1.0 (heavier) left them 1.6x worse
+    smooth_factor: float = 3.0
     alpha: float = 8.0
     e_min_ratio: float = 0.2
     w_path: tuple[float, float] = (1.0, 1.0)
     fir_prior: float = 0.3
-    stage_runs: int = 8  # cap on the runs of one learning stage
+    # the paper ends each step "when no further improvement can be reached" (``patience``);
+    # ``stage_runs`` only caps a stage that keeps improving
+    stage_runs: int = 20
     patience: int = 2  # a stage ends after this many runs without improvement
     # Eq. 6 couplings: "wrist" (the paper's: the robot's own hand-axis gear train, from its
     # coupling matrix; on FFR14 motor 5 from 4, motor 6 from 4 and 5) or "all" (every motor
@@ -89,6 +94,8 @@ class LangeConfig:
     def __post_init__(self) -> None:
         if self.n_g < 1 or self.n_d < 1 or self.excitation_runs < 2 or self.stage_runs < 1:
             raise ConfigError("lange: n_g, n_d, stage_runs >= 1 and excitation_runs >= 2 required")
+        if not (self.step_factor > 0 and self.smooth_factor > 0):
+            raise ConfigError("lange: step_factor and smooth_factor must be > 0")
         if self.couplings not in ("wrist", "all"):
             raise ConfigError(f"lange: couplings must be 'wrist' or 'all', got {self.couplings!r}")
 

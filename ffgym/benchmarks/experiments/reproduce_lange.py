@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ffgym.baselines.lange.learn import LangeConfig
 from ffgym.baselines.lange.tuner import STAGES, LangeAdapted, LangeCommands, LangeUniversal
 from ffgym.benchmarks.experiments.bands import lange_bands
 from ffgym.cell import RobotCell
@@ -34,6 +35,7 @@ from ffgym.cliutil import (
     add_quiet,
     add_scenario,
     add_seed,
+    positive_float,
     positive_int,
     progress,
 )
@@ -116,15 +118,16 @@ def reproduce(
     scenario: str = "default",
     seed: int = 0,
     budget: int = 60,
-    stage_runs: int = 8,
-    couplings: str = "wrist",
+    learning: LangeConfig | None = None,
     robot: str | None = None,
     on_row: Callable[[], object] | None = None,
     plant_seed: int | None = None,
 ) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
     """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots).
+    ``learning``: the tuners' learning parameters (None: :class:`LangeConfig`'s defaults);
     ``robot`` None: the paths' own robot (:func:`paper_robot`); ``on_row`` is called after each
     of the :data:`ROWS` rows (progress)."""
+    cfg = learning or LangeConfig()
     h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed)
     rows: list[dict[str, Any]] = []
     recs: dict[str, RunRecord] = {}
@@ -159,18 +162,16 @@ def reproduce(
             on_row()
 
     row("standard", "standard", "standard")
-    uni = h.drive(LangeUniversal(stage_runs=stage_runs, couplings=couplings), PATH2)
+    uni = h.drive(LangeUniversal(cfg), PATH2)
     assert isinstance(uni, LangeUniversal)
     row("universal", uni.feedforward(h.view(PATH1)), uni.feedforward(h.view(PATH2)))
     trained = uni.universal()
     for v in VARIANTS:
-        ad = h.drive(
-            LangeAdapted(v, universal=trained, stage_runs=stage_runs, couplings=couplings), PATH1
-        )
+        ad = h.drive(LangeAdapted(v, universal=trained, config=cfg), PATH1)
         row(f"adapted-{v}", ad.feedforward(h.view(PATH1)), ad.feedforward(h.view(PATH2)))
     # the learned commands reuse the identified coarse model (Fig. 3: one model, two learners)
     for v in VARIANTS:
-        cm = h.drive(LangeCommands(v, model=trained.model, stage_runs=stage_runs), PATH1)
+        cm = h.drive(LangeCommands(v, model=trained.model, config=cfg), PATH1)
         row(f"commands-{v}", cm.feedforward(h.view(PATH1)), None)
     return rows, h.runs, recs
 
@@ -186,7 +187,7 @@ FIR_FITS: tuple[tuple[str, int, int], ...] = (
 def fir_fit(
     scenario: str = "default",
     seed: int = 0,
-    stage_runs: int = 8,
+    learning: LangeConfig | None = None,
     robot: str | None = None,
     plant_seed: int | None = None,
 ) -> dict[str, Any]:
@@ -199,10 +200,11 @@ def fir_fit(
     from ffgym.parametrizations.fir import coupled_axes
 
     h = _Campaign(scenario, seed, 60, robot or paper_robot(), plant_seed)
-    uni = h.drive(LangeUniversal(stage_runs=stage_runs), PATH2)
+    cfg = learning or LangeConfig()
+    uni = h.drive(LangeUniversal(cfg), PATH2)
     assert isinstance(uni, LangeUniversal)
     model = uni.universal().model
-    cm = h.drive(LangeCommands("rms-joint", model=model, stage_runs=stage_runs), PATH1)
+    cm = h.drive(LangeCommands("rms-joint", model=model, config=cfg), PATH1)
     assert isinstance(cm, LangeCommands) and cm.dtheta is not None
     target = cm.dtheta  # theta_c* - theta_d at the knots (motor rad)
     frame = MotorFrame(h.view(PATH1))
@@ -374,7 +376,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_plant_seed(ap)
     add_seed(ap, "campaign seed (>= 0)")
     ap.add_argument(
-        "--stage-runs", type=positive_int, default=8, help="cap on the runs of one learning stage"
+        "--stage-runs",
+        type=positive_int,
+        default=LangeConfig.stage_runs,
+        help="cap on the runs of one learning stage (default %(default)s)",
+    )
+    ap.add_argument(
+        "--smooth-factor",
+        type=positive_float,
+        default=LangeConfig.smooth_factor,
+        help="smoothing of the learned commands: prior std of the change between neighbouring "
+        "corrections, in units of the axis' rms error (default %(default)s; smaller = smoother)",
     )
     ap.add_argument(
         "--couplings",
@@ -395,8 +407,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
     robot = args.robot or paper_robot()
+    learning = LangeConfig(
+        stage_runs=args.stage_runs, smooth_factor=args.smooth_factor, couplings=args.couplings
+    )
     if args.fir_fit:
-        fits = fir_fit(args.scenario, args.seed, args.stage_runs, robot, args.plant_seed)
+        fits = fir_fit(args.scenario, args.seed, learning, robot, args.plant_seed)
         print(json.dumps(fits, indent=1) if args.json else format_fir_fit(fits))
         return 0
     t0 = time.perf_counter()
@@ -404,8 +419,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         rows, runs, recs = reproduce(
             args.scenario,
             args.seed,
-            stage_runs=args.stage_runs,
-            couplings=args.couplings,
+            learning=learning,
             robot=robot,
             on_row=bar.update,
             plant_seed=args.plant_seed,
