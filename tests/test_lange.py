@@ -93,6 +93,8 @@ def test_config_rejects_bad_values() -> None:
         LangeAdapted("best")
     with pytest.raises(ConfigError):
         LangeUniversal(no_such_option=1)
+    with pytest.raises(ConfigError, match="smooth_factor"):
+        LangeConfig(smooth_factor=0.0)
 
 
 @pytest.fixture(scope="module")
