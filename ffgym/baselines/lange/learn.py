@@ -65,7 +65,7 @@ class LangeConfig:
     step_factor: float = 2.0
     # the paper smooths the commands "to assure convergence in spite of model inaccuracies" and
     # gives no amount: this is the lightest smoothing past which the learned commands of path 1
-    # stop improving (the sweep in docs/lange.md); 1.0 (heavier) left them 1.6x worse
+    # stop improving (the sweep in docs/lange.md); 1.0 (heavier) left their maximum 1.4x higher
     smooth_factor: float = 3.0
     alpha: float = 8.0
     e_min_ratio: float = 0.2
