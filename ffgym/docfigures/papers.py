@@ -226,6 +226,13 @@ def lange_fir_fit_block(repo: Repo) -> str:
     return "\n".join(lines)
 
 
+def _in_band(bands: list[dict[str, Any]]) -> tuple[tuple[int, int], tuple[int, int]]:
+    """(in band, total) of the gain rows and of the starting-point ("/ paper") rows."""
+    starts = [b for b in bands if "/ paper" in b["case"]]
+    gains = [b for b in bands if "/ paper" not in b["case"]]
+    return (sum(b["ok"] for b in gains), len(gains)), (sum(b["ok"] for b in starts), len(starts))
+
+
 def _all_bands(repo: Repo) -> list[dict[str, Any]]:
     return [
         b for name in ("xgboost-ilc", "pre-compensation", "lange") for b in repo.load(name)["bands"]
@@ -237,13 +244,10 @@ def bands_block(repo: Repo) -> str:
     from ffgym.benchmarks.experiments.bands import format_table
 
     bands = _all_bands(repo)
-    gains = [b for b in bands if "/ paper" not in b["case"]]
-    ok = sum(b["ok"] for b in gains)
-    starts = [b for b in bands if "/ paper" in b["case"]]
+    (ok, n_gains), (ok_starts, n_starts) = _in_band(bands)
     return (
-        format_table(bands)
-        + f"\n\n{ok} of {len(gains)} gain rows and {sum(b['ok'] for b in starts)} of "
-        f"{len(starts)} starting-point rows in band."
+        format_table(bands) + f"\n\n{ok} of {n_gains} gain rows and {ok_starts} of "
+        f"{n_starts} starting-point rows in band."
     )
 
 
@@ -286,11 +290,9 @@ def draws_block(repo: Repo) -> str:
     d = repo.load("bands-draws")
     counts = []
     for name, bands in d["table"].items():
-        gains = [b for b in bands if "/ paper" not in b["case"]]
-        starts = [b for b in bands if "/ paper" in b["case"]]
+        (ok, n_gains), (ok_starts, n_starts) = _in_band(bands)
         counts.append(
-            f"{name}: {sum(b['ok'] for b in gains)} of {len(gains)} gain rows, "
-            f"{sum(b['ok'] for b in starts)} of {len(starts)} starting points"
+            f"{name}: {ok} of {n_gains} gain rows, {ok_starts} of {n_starts} starting points"
         )
     note = f"\n\n{d['note']}." if d.get("note") else ""
     return (
