@@ -16,7 +16,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = [ROOT / "README.md", *sorted((ROOT / "docs").glob("*.md"))]
-TOP = {p.name for p in ROOT.iterdir() if not p.name.startswith(".")} | {".ci"}
+# Output folders the commands create (``/results/`` in .gitignore) are not repository paths: a
+# doc naming ``results/new`` as an example output must pass after the main command has run.
+OUTPUT = {ln.strip("/") for ln in (ROOT / ".gitignore").read_text().split() if ln.startswith("/")}
+TOP = {p.name for p in ROOT.iterdir() if not p.name.startswith(".")} - OUTPUT | {".ci"}
 STALE = {"benchmarks", "baselines"}  # ffgym/benchmarks, ffgym/baselines without their prefix
 PLACEHOLDER = re.compile(r"[*<>{}=|]|\.\.\.|\$|\bNAME\b|\bDIR\b|\bALGO\b|-v\d+$")
 CODE = re.compile(r"`([^`\s]+)`")
@@ -49,7 +52,8 @@ def test_the_check_finds_a_stale_path(tmp_path: Path) -> None:
     doc = tmp_path / "x.md"
     doc.write_text(
         "See `benchmarks/results.py`, `ffgym/nope.py`, `ffgym/tuning.py`, [t](tasks.md), "
-        "`ffgym/LinearPath-v0`, `ffgym/robots/NAME/`, `tests/test_api.py::test_x`.\n"
+        "`ffgym/LinearPath-v0`, `ffgym/robots/NAME/`, `tests/test_api.py::test_x`, "
+        "`results/new`.\n"
     )
     found = {t for _, t, p in repo_paths(doc) if not (p.exists() or (ROOT / t).exists())}
     assert found == {"benchmarks/results.py", "ffgym/nope.py", "tasks.md"}
