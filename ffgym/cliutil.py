@@ -59,6 +59,35 @@ def positive_float(text: str) -> float:
 
 positive_float.__name__ = "number > 0"
 
+#: the servo-tuning fields of :class:`~ffgym.config.ControllerConfig` that ``--servo`` may set
+SERVO_FIELDS = ("velocity_bandwidth_hz", "integral_corner_ratio", "kp", "position_vff_gain")
+
+
+def servo_setting(text: str) -> tuple[str, float | tuple[float, ...]]:
+    """argparse ``type=`` for ``--servo FIELD=VALUE``: a servo-tuning field of the controller
+    configuration (:data:`SERVO_FIELDS`) and its value: positive numbers, for the per-joint
+    fields one per joint from joint 1, comma-separated (one number: every joint)."""
+    name, eq, value = text.partition("=")
+    if not eq or name not in SERVO_FIELDS:
+        raise argparse.ArgumentTypeError(
+            f"expected FIELD=VALUE with FIELD one of {', '.join(SERVO_FIELDS)}, got {text!r}"
+        )
+    if name == "position_vff_gain":  # 0 (no velocity feedforward) is a valid setting
+        try:
+            v = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {value!r}") from None
+        if not 0.0 <= v <= 1.0:
+            raise argparse.ArgumentTypeError(f"{name} must be within [0, 1], got {value}")
+        return name, v
+    parts = [positive_float(x) for x in value.split(",")]
+    if name == "integral_corner_ratio":
+        if len(parts) != 1:
+            raise argparse.ArgumentTypeError(f"{name} takes one number, got {value!r}")
+        return name, parts[0]
+    return name, tuple(parts)  # the servo gives joints past the last value the last value
+
+
 #: argparse ``type=`` for seeds and counts that may be 0
 nonnegative_int = _int_at_least(0)
 #: argparse ``type=`` for counts that must be at least 1

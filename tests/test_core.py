@@ -154,6 +154,9 @@ def test_rates_must_divide() -> None:
         ControllerConfig(ipo_dt=0.0045)
     with pytest.raises(ConfigError, match="physics_dt"):
         ControllerConfig(physics_dt=0.0003)
+    for g in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ConfigError, match="position_vff_gain must be within"):
+            ControllerConfig(position_vff_gain=g)
 
 
 # ----------------------------------------------------------------- calibration (DESIGN 3)

@@ -26,6 +26,7 @@ from ffgym.config import (
     true_params,
 )
 from ffgym.feedforward import check_signals
+from ffgym.metrics import rmse
 from ffgym.plant import Plant
 from ffgym.seeds import Seeds
 from ffgym.tuning import TaskView
@@ -218,3 +219,13 @@ def test_flex_ilc_fuses_a_granted_tracker() -> None:
     d_fused = np.linalg.norm(nom.fk_positions(fused) - tcp, axis=1).mean()
     d_plain = np.linalg.norm(nom.fk_positions(plain) - tcp, axis=1).mean()
     assert d_fused < 0.8 * d_plain
+
+
+@pytest.mark.parametrize("gain", [1.0, 0.5, 0.0])
+def test_position_inverse_follows_the_drives_velocity_feedforward(gain: float) -> None:
+    """The position-interface start solves kp c + g c' = ... for the drive's feedforward gain g:
+    with full, half or no velocity feedforward it cuts the standard command's error >= 10x."""
+    c = RobotCell.make("lange-path1", "ideal", position_vff_gain=gain)
+    ff = flex_start(c.reference, c.nominal, c.controller, "position", c.nominal.gears)
+    std = c.plant.run(c.reference, c.signals("standard"), seed=0)
+    assert rmse(c.plant.run(c.reference, ff, seed=0)) < 0.1 * rmse(std)

@@ -147,6 +147,12 @@ def test_reproduce_runs_on_the_papers_robot() -> None:
     assert paper_robot() == "kr6" and precomp_robot() == "ir361"
     assert _Campaign("default", 0, 1).cell(PATH1).robot.name == "kr6"
     assert _Campaign("default", 0, 1, robot="ffr14").cell(PATH1).robot.name == "ffr14"
+    # --servo sets the paths' controller fields for a sensitivity study (both paths alike)
+    h = _Campaign("default", 0, 1, servo={"integral_corner_ratio": 0.05, "kp": (30.0,)})
+    for task in (PATH1, "lange-path2"):
+        ctl = h.cell(task).controller
+        assert (ctl.name, ctl.integral_corner_ratio, ctl.kp) == ("krc1", 0.05, (30.0,))
+    assert _Campaign("default", 0, 1).cell(PATH1).controller.integral_corner_ratio == 0.25
 
 
 @pytest.mark.slow

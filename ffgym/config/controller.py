@@ -42,6 +42,10 @@ class ControllerConfig:
     # low-pass) lags ~1 cycle, so the velocity feedforward is delayed to match; the torque
     # command acts one cycle after it is computed, so the torque feedforward is taken ahead.
     vff_delay_cycles: int = 1
+    # Position interface only: the fraction of the command's speed the drive feeds forward to
+    # its velocity loop (1: full velocity feedforward; 0: the position loop alone acts on the
+    # command, which then lags it by about 1 / kp).
+    position_vff_gain: float = 1.0
     tff_lead_cycles: int = 1
     current_bandwidth_hz: float = 1000.0
     velocity_filter_hz: float = 400.0  # low-pass on the differentiated encoder
@@ -60,6 +64,10 @@ class ControllerConfig:
         ):
             if not (np.isfinite(v) and v > 0):
                 raise ConfigError(f"{name} must be a positive number of seconds, got {v!r}")
+        if not (np.isfinite(self.position_vff_gain) and 0.0 <= self.position_vff_gain <= 1.0):
+            raise ConfigError(
+                f"position_vff_gain must be within [0, 1], got {self.position_vff_gain!r}"
+            )
         self.ratio("servo_dt", "physics_dt")
         self.ratio("ipo_dt", "servo_dt")
 

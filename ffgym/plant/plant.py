@@ -228,6 +228,8 @@ class Plant:
         comp = delay(self.deflection_compensation(ff.q_c), d)
         q_c = delay(ipo_interpolate(ff.q_c, every), d) + comp
         v_ff = delay(ipo_interpolate(ff.v_ff, every), d)
+        if cfg.interface == "position":  # the drive's own feedforward of the command's speed
+            v_ff = v_ff * cfg.position_vff_gain
         tau_ff = delay(ipo_interpolate(ff.tau_ff, every), d)
         return q_c @ self.G.T, v_ff @ self.G.T, tau_ff @ self.Ginv, comp
 

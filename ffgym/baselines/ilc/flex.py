@@ -141,15 +141,21 @@ def flex_start(
     x = pi_inverse(inv.tau_motor, kv, ki, r.dt)
     if interface == "velocity":
         return for_interface("velocity", r, q_c=inv.reported, v_ff=inv.motor_vel + x)
-    # position: kp c + c' = x + comp' (the derived v_ff lacks the compensation's speed)
+    # position, the drive feeding forward g of the command's speed: kp c + g c' = x + comp' +
+    # (1 - g) reported' (the derived v_ff lacks the compensation's speed and 1 - g of the rest)
     from ffgym.plant.servo import derive_gains
 
     G = nominal.G
     kp = np.abs(np.diag(np.linalg.inv(G) @ np.diag(derive_gains(nominal, controller).kp) @ G))
+    g = controller.position_vff_gain
     drive = x + np.gradient(inv.comp, r.dt, axis=0)
-    a = np.exp(-kp * r.dt)
+    if g != 1.0:
+        drive = drive + (1.0 - g) * np.gradient(inv.reported, r.dt, axis=0)
+    if g == 0.0:
+        return for_interface("position", r, q_c=inv.reported + drive / kp)
+    a = np.exp(-kp / g * r.dt)
     c = np.empty_like(drive)
-    for j in range(r.n_joints):  # c' = drive - kp c, zero-order hold, c(0) = 0
+    for j in range(r.n_joints):  # g c' = drive - kp c, zero-order hold, c(0) = 0
         u = np.concatenate([[0.0], drive[:-1, j]]) * (1.0 - a[j]) / kp[j]
         c[:, j] = lfilter([1.0], [1.0, -a[j]], u)
     return for_interface("position", r, q_c=inv.reported + c)

@@ -79,6 +79,7 @@ class LoopModel:
     delay_cycles: int  # transport delay of the commands, servo cycles (assumed)
     inertia: np.ndarray  # (N, n) kg m^2 motor side along the reference
     viscous: np.ndarray  # (n,) N m s/rad motor side
+    position_vff_gain: float = 1.0  # the position interface's feedforward of the command speed
 
     @classmethod
     def build(
@@ -116,6 +117,7 @@ class LoopModel:
             delay_cycles=int(delay_cycles),
             inertia=inertia,
             viscous=b,
+            position_vff_gain=controller.position_vff_gain,
         )
 
     @property
@@ -134,7 +136,7 @@ class LoopModel:
         as :meth:`ffgym.plant.Plant.command_signals` does."""
         d = self.delay_cycles
         if channel == "q_c":
-            v = np.gradient(corr, self.dt, axis=0)
+            v = np.gradient(corr, self.dt, axis=0) * self.position_vff_gain
             return (
                 delay(ipo_interpolate(corr, self.every), d),
                 delay(ipo_interpolate(v, self.every), d),

@@ -19,7 +19,7 @@ from __future__ import annotations
 import json
 import sys
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +30,7 @@ from ffgym.baselines.lange.tuner import STAGES, LangeAdapted, LangeCommands, Lan
 from ffgym.benchmarks.experiments.bands import lange_bands
 from ffgym.cell import RobotCell
 from ffgym.cliutil import (
+    SERVO_FIELDS,
     Parser,
     add_plant_seed,
     add_quiet,
@@ -38,6 +39,7 @@ from ffgym.cliutil import (
     positive_float,
     positive_int,
     progress,
+    servo_setting,
 )
 from ffgym.errors import FFGymError
 from ffgym.metrics import path_max_mm, path_rms_mm
@@ -65,9 +67,11 @@ class _Campaign:
         budget: int,
         robot: str | None = None,  # None: each task's own robot
         plant_seed: int | None = None,
+        servo: Mapping[str, Any] | None = None,  # ControllerConfig fields (sensitivity runs)
     ) -> None:
         self.scenario, self.seed, self.budget, self.robot = scenario, seed, budget, robot
         self.plant_seed = plant_seed
+        self.servo: dict[str, Any] = dict(servo or {})
         self.seeds = Seeds(seed)
         self.cells: dict[str, RobotCell] = {}
         self.runs = 0
@@ -76,7 +80,7 @@ class _Campaign:
     def cell(self, task: str) -> RobotCell:
         if task not in self.cells:
             self.cells[task] = RobotCell.make(
-                task, self.scenario, robot=self.robot, plant_seed=self.plant_seed
+                task, self.scenario, robot=self.robot, plant_seed=self.plant_seed, **self.servo
             )
         return self.cells[task]
 
@@ -122,13 +126,15 @@ def reproduce(
     robot: str | None = None,
     on_row: Callable[[], object] | None = None,
     plant_seed: int | None = None,
+    servo: Mapping[str, Any] | None = None,
 ) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
     """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots).
     ``learning``: the tuners' learning parameters (None: :class:`LangeConfig`'s defaults);
     ``robot`` None: the paths' own robot (:func:`paper_robot`); ``on_row`` is called after each
-    of the :data:`ROWS` rows (progress)."""
+    of the :data:`ROWS` rows (progress); ``servo``: controller fields set on both paths'
+    controller (``--servo``, a sensitivity study; None: the paths' controller as shipped)."""
     cfg = learning or LangeConfig()
-    h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed)
+    h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed, servo)
     rows: list[dict[str, Any]] = []
     recs: dict[str, RunRecord] = {}
 
@@ -190,6 +196,7 @@ def fir_fit(
     learning: LangeConfig | None = None,
     robot: str | None = None,
     plant_seed: int | None = None,
+    servo: Mapping[str, Any] | None = None,
 ) -> dict[str, Any]:
     """What the paper's FIR structure can represent at best: the learned commands of path 1
     (rms-joint stages, from the universal controller's model) fitted by least squares with
@@ -199,7 +206,7 @@ def fir_fit(
     from ffgym.baselines.lange.learn import MotorFrame
     from ffgym.parametrizations.fir import coupled_axes
 
-    h = _Campaign(scenario, seed, 60, robot or paper_robot(), plant_seed)
+    h = _Campaign(scenario, seed, 60, robot or paper_robot(), plant_seed, servo)
     cfg = learning or LangeConfig()
     uni = h.drive(LangeUniversal(cfg), PATH2)
     assert isinstance(uni, LangeUniversal)
@@ -245,7 +252,13 @@ def fir_fit(
                 float(100 * np.linalg.norm(target[:, j] - fit[:, j]) / np.linalg.norm(target[:, j]))
             )
         rows.append(executed(name, fit, unexplained))
-    return {"robot": h.robot, "scenario": scenario, "rows": rows, "runs_used": h.runs}
+    return {
+        "robot": h.robot,
+        "scenario": scenario,
+        "servo": h.servo,
+        "rows": rows,
+        "runs_used": h.runs,
+    }
 
 
 def format_fir_fit(r: dict[str, Any]) -> str:
@@ -404,14 +417,25 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="store_true",
         help="instead of Table 1: the best the FIR structure can do on path 1 (in-sample fits)",
     )
+    ap.add_argument(
+        "--servo",
+        metavar="FIELD=VALUE",
+        type=servo_setting,
+        action="append",
+        default=[],
+        help="set a servo-tuning field of the paths' controller (krc1) for a sensitivity study: "
+        f"{', '.join(SERVO_FIELDS)}; per-joint fields take one number or one per joint "
+        "(e.g. integral_corner_ratio=0.05, kp=18,18,18,21,21,21); repeatable",
+    )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
     robot = args.robot or paper_robot()
     learning = LangeConfig(
         stage_runs=args.stage_runs, smooth_factor=args.smooth_factor, couplings=args.couplings
     )
+    servo = dict(args.servo)
     if args.fir_fit:
-        fits = fir_fit(args.scenario, args.seed, learning, robot, args.plant_seed)
+        fits = fir_fit(args.scenario, args.seed, learning, robot, args.plant_seed, servo)
         print(json.dumps(fits, indent=1) if args.json else format_fir_fit(fits))
         return 0
     t0 = time.perf_counter()
@@ -423,12 +447,14 @@ def main(argv: Sequence[str] | None = None) -> int:
             robot=robot,
             on_row=bar.update,
             plant_seed=args.plant_seed,
+            servo=servo,
         )
     wall = time.perf_counter() - t0
     if args.json:
         out = {
             "robot": robot,
             "plant_seed": args.plant_seed,
+            "servo": servo,
             "rows": rows,
             "runs_used": runs,
             "wall_s": round(wall, 1),
