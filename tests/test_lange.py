@@ -182,3 +182,23 @@ def test_reproduce_table1_in_kind(capsys) -> None:
     assert mx["adapted-max-path"] < mx["standard"]
     assert rows["adapted-max-path"]["path1_max_mm"] < rows["standard"]["path1_max_mm"]
     assert all(rows[k]["path2_rms_mm"] is None for k in rows if k.startswith("commands"))
+
+
+def test_circle_radius_error_reads_a_shrunk_circle() -> None:
+    """Path 1's circle executed 1 mm inside (outside) reads -1 mm (+1 mm), the rest ignored."""
+    import dataclasses
+
+    from ffgym.benchmarks.experiments.reproduce_lange import circle_radius_error_mm
+    from ffgym.tasks.geometry import Arc
+
+    cell = RobotCell.make(PATH1, "ideal")
+    rec = cell.plant.run(cell.reference, cell.signals("standard"), seed=0)
+    arc = max((s for s in cell.task.path.segments if isinstance(s, Arc)), key=lambda a: a.radius)
+    c = np.asarray(arc.center)
+    for shift in (-1e-3, 1e-3):
+        d = rec.tcp_d - c
+        moved = rec.tcp_d + shift * d / np.linalg.norm(d, axis=1)[:, None]
+        far = np.abs(np.linalg.norm(d, axis=1) - arc.radius) > 1e-6  # off the circle: a big error
+        moved[far] += 0.05
+        rec2 = dataclasses.replace(rec, tcp=moved)
+        assert circle_radius_error_mm(rec2) == pytest.approx(shift * 1e3, abs=1e-6)

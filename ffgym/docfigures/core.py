@@ -56,6 +56,7 @@ BLOCKS: dict[str, Block] = {
     "lange-order": Block("docs/lange.md", papers.lange_order_block),
     "lange-smoothing": Block("docs/lange.md", papers.lange_smoothing_block),
     "lange-fir-fit": Block("docs/lange.md", papers.lange_fir_fit_block),
+    "lange-servo": Block("docs/lange.md", papers.lange_servo_block),
 }
 
 _PATTERN = (

@@ -204,7 +204,58 @@ LANGE_FIR_FITS: tuple[tuple[str, str], ...] = (
     ("lange-fir-fit-ideal", "`kr6`, ideal plant"),
     ("lange-fir-fit-ideal-ffr14", "`ffr14`, ideal plant"),
     ("lange-fir-fit-default", "`kr6`, default plant"),
+    (
+        "lange-fir-fit-no-vff-36hz",
+        "`kr6`, default plant, `krc1` without velocity feedforward (middle calibrated row below)",
+    ),
 )
+
+#: the servo sensitivity study of docs/lange.md (``ffgym reproduce lange --json --servo ...``,
+#: the settings are read from each file): the files of docs/results, ``lange`` = as shipped
+LANGE_SERVO: tuple[str, ...] = (
+    "lange",
+    "lange-servo-integrator-0.05",
+    "lange-servo-integrator-0.5",
+    "lange-servo-no-vff",
+    "lange-servo-no-vff-30hz",
+    "lange-servo-no-vff-36hz",
+    "lange-servo-no-vff-42hz",
+)
+
+
+def _servo_args(servo: dict[str, Any]) -> str:
+    def value(v: Any) -> str:
+        return ",".join(f"{x:g}" for x in v) if isinstance(v, list) else f"{v:g}"
+
+    return " ".join(f"`{k}={value(v)}`" for k, v in servo.items()) or "(as shipped)"
+
+
+def lange_servo_block(repo: Repo) -> str:
+    """Per ``--servo`` setting of the ``krc1`` controller: the standard controller against the
+    paper's (encoder view), the mean radial error on path 1's circle, and the three gains."""
+    lines = [
+        "| `--servo` | standard: path 1 max / paper | path 2 rms / paper | path 2 max / paper "
+        "| path 1 circle radius error (mm) | universal | adapted max-path | commands max-path |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for name in LANGE_SERVO:
+        d = repo.load(name)
+        std = d["rows"][0]
+        gain = {b["case"].rsplit(", ", 1)[-1]: b for b in d["bands"]}
+
+        def g(key: str) -> str:
+            b = gain[key]
+            return f"{b['ratio']:.2f}x" + ("" if b["ok"] else "*")
+
+        lines.append(
+            f"| {_servo_args(d.get('servo') or {})} "
+            f"| {std['path1_max_encoder_mm'] / std['paper_path1_max_mm']:.2f} "
+            f"| {std['path2_rms_encoder_mm'] / std['paper_path2_rms_mm']:.2f} "
+            f"| {std['path2_max_encoder_mm'] / std['paper_path2_max_mm']:.2f} "
+            f"| {std['path1_circle_radius_error_encoder_mm']:+.2f} "
+            f"| {g('universal')} | {g('adapted-max-path')} | {g('commands-max-path')} |"
+        )
+    return "\n".join(lines)
 
 
 def lange_fir_fit_block(repo: Repo) -> str:

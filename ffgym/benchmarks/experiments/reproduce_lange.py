@@ -44,8 +44,9 @@ from ffgym.cliutil import (
 from ffgym.errors import FFGymError
 from ffgym.metrics import path_max_mm, path_rms_mm
 from ffgym.papers import SECOND_T1
-from ffgym.record import FeedforwardSignals, RunRecord
+from ffgym.record import FeedforwardSignals, MeasuredRun, RunRecord
 from ffgym.tasks import get_task
+from ffgym.tasks.geometry import Arc
 from ffgym.trials import Refusal, Seeds, TrialRunner, evaluate, measured_run
 from ffgym.tuning import TaskView, Tuner
 
@@ -113,6 +114,25 @@ class _Campaign:
 ROWS = 2 + 2 * len(VARIANTS)
 
 
+def circle_radius_error_mm(rec: RunRecord | MeasuredRun) -> float:
+    """Mean radial error on path 1's circle (mm; < 0: the circle is executed too small, as the
+    paper's standard controller executed it): in-plane distance to the circle's centre minus
+    its radius, over the samples whose desired point lies on the circle; the encoder view for a
+    :class:`~ffgym.record.MeasuredRun`, the true motion for a run record."""
+    arc = max(
+        (s for s in get_task(PATH1).path.segments if isinstance(s, Arc)), key=lambda a: a.radius
+    )
+    c, n = np.asarray(arc.center), np.cross(arc.u, arc.v)
+
+    def in_plane(p: np.ndarray) -> np.ndarray:
+        d = p - c
+        return np.linalg.norm(d - np.outer(d @ n, n), axis=1)
+
+    on = (np.abs(in_plane(rec.tcp_d) - arc.radius) < 1e-6) & (np.abs((rec.tcp_d - c) @ n) < 1e-6)
+    p = rec.tcp_encoder if isinstance(rec, MeasuredRun) else rec.tcp
+    return float(np.mean(in_plane(p[on]) - arc.radius) * 1e3)
+
+
 def paper_robot() -> str:
     """The robot the paper's paths are written for (``Task.robot``: the KR 6-class ``kr6``)."""
     return get_task(PATH1).robot
@@ -161,6 +181,8 @@ def reproduce(
                 "path1_max_encoder_mm": path_max_mm(m1),
                 "path2_rms_encoder_mm": path_rms_mm(m2) if m2 else None,
                 "path2_max_encoder_mm": path_max_mm(m2) if m2 else None,
+                "path1_circle_radius_error_encoder_mm": circle_radius_error_mm(m1),
+                "path1_circle_radius_error_mm": circle_radius_error_mm(r1),
                 "fault": r1.fault or (r2.fault if r2 else None),
             }
         )
