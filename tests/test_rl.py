@@ -226,6 +226,19 @@ def test_committed_models_record_their_plant() -> None:
         pv = json.loads(f.read_text()).get("plant_version")
         assert isinstance(pv, dict) and {"scenario", "hash"} <= set(pv), f.parent.name
         assert pv["scenario"] and pv["hash"], f.parent.name
+        # ... and it is today's: a change of the scenario, the robot or a controller fails here
+        # until the models are retrained (ffgym train, docs/rl.md)
+        assert pv == plant_version(pv["scenario"], pv["robot"]), f.parent.name
+
+
+def test_plant_version_covers_the_controllers(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A servo retuned between training and use is another plant for a model."""
+    from ffgym.config import controller
+
+    before = plant_version("default", "kr6")
+    krc1 = controller.CONTROLLERS["krc1"]
+    monkeypatch.setitem(controller.CONTROLLERS, "krc1", krc1.replace(integral_corner_ratio=0.2))
+    assert plant_version("default", "kr6")["hash"] != before["hash"]
 
 
 def _ctx(task: str = "lange-path2"):  # type: ignore[no-untyped-def]

@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from ffgym.cell import RobotCell
-from ffgym.config import Interface, RobotSpec, Scenario, get_scenario, load_robot
+from ffgym.config import CONTROLLERS, Interface, RobotSpec, Scenario, get_scenario, load_robot
 from ffgym.errors import ConfigError
 from ffgym.metrics import all_metrics
 from ffgym.parametrizations import Parametrization, for_cell
@@ -194,8 +194,10 @@ def plant_version(scenario: str | Scenario, robot: str | RobotSpec) -> dict[str,
     """Which plant family a model is trained on: ``{"scenario": name, "robot": name, "hash":
     sha256}``. The hash covers every field of the :class:`~ffgym.config.Scenario` (its
     definition, not only its name: ``default`` has changed between releases), the robot's drive
-    data, payload, pose and mount, and its URDF's bytes. Not covered: the plant's code (the
-    model's ``meta.json`` records the ffgym version beside it)."""
+    data, payload, pose and mount, its URDF's bytes, and every named controller configuration
+    (:data:`~ffgym.config.CONTROLLERS`: the tasks' servos, a model's training paths run on
+    several). Not covered: the plant's code (the model's ``meta.json`` records the ffgym version
+    beside it)."""
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     rb = load_robot(robot) if isinstance(robot, str) else robot
     definition = {
@@ -207,6 +209,7 @@ def plant_version(scenario: str | Scenario, robot: str | RobotSpec) -> dict[str,
         "mount": rb.mount,
         "rated_speed": rb.rated_speed,
         "tcp_frame": rb.tcp_frame,
+        "controllers": {k: dataclasses.asdict(c) for k, c in sorted(CONTROLLERS.items())},
     }
     h = hashlib.sha256(json.dumps(definition, sort_keys=True, default=str).encode())
     h.update(Path(rb.urdf).read_bytes())
