@@ -214,7 +214,12 @@ RESULTS = {
     "--scenario default-v1 --json",
     "iso9283-standard.json": "ffgym iso9283 --json --quiet",
     "iso9283-model.json": "ffgym iso9283 --feedforward model --json --quiet",
-    "isolation-overhead.json": "python -m tools.isolation_overhead --seeds 2 --json",
+    "isolation-overhead.json": "python -m tools.isolation_overhead --seeds 2 --budget 10 --json",
+    "isolation-overhead-30.json": "python -m tools.isolation_overhead --seeds 2 --budget 30 --json",
+    "isolation-overhead-no-cma.json": (
+        "python -m tools.isolation_overhead --seeds 2 --budget 10 --tuners standard,random-search "
+        "--json"
+    ),
     "lange.json": "ffgym reproduce lange --json --quiet",
     "lange-fir-fit-default.json": "ffgym reproduce lange --fir-fit --json",
     "lange-fir-fit-ideal.json": "ffgym reproduce lange --fir-fit --scenario ideal --json",
@@ -297,9 +302,10 @@ def test_committed_results_timings_on_what_is_not_the_machine() -> None:
     cell = RobotCell.make(p["task"], p["scenario"])
     assert p["samples"] == cell.reference.n_samples
     assert p["physics_steps"] == cell.reference.n_samples * cell.controller.substeps
-    iso = _committed("isolation-overhead.json")
-    jobs = expand(get_suite(iso["suite"]), iso["tuners"], iso["seeds"], iso["budget"])
-    assert iso["jobs"] == len(jobs) and iso["identical"] is True
+    for name in ("isolation-overhead", "isolation-overhead-30", "isolation-overhead-no-cma"):
+        iso = _committed(f"{name}.json")
+        jobs = expand(get_suite(iso["suite"]), iso["tuners"], iso["seeds"], iso["budget"])
+        assert iso["jobs"] == len(jobs) and iso["identical"] is True, name
 
 
 @pytest.mark.slow

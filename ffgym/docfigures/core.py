@@ -33,6 +33,7 @@ BLOCKS: dict[str, Block] = {
     "iso9283": Block("README.md", iso.iso9283_block),
     "leaderboard": Block("README.md", leaderboard.leaderboard_block),
     "performance-table": Block("docs/performance.md", perf.performance_table_block),
+    "isolation-overhead": Block("docs/performance.md", perf.isolation_overhead_block),
     "robots-calibration": Block("docs/robots.md", robots.robots_calibration_block),
     "robots-suite": Block("docs/robots.md", robots.robots_suite_block),
     "tuners-heldout": Block("docs/tuners.md", leaderboard.tuners_heldout_block),

@@ -32,3 +32,30 @@ def performance_table_block(repo: Repo) -> str:
             f"| {d['task']} | {d['scenario']} | " + " | ".join(f"{d[k]:.4g}" for k in keys) + " |",
         ]
     )
+
+
+#: the committed isolation-overhead measurements of docs/performance.md (``python -m
+#: tools.isolation_overhead --seeds 2 --budget B --json``), one row each
+ISOLATION_RUNS: tuple[str, ...] = (
+    "isolation-overhead",
+    "isolation-overhead-30",
+    "isolation-overhead-no-cma",
+)
+
+
+def isolation_overhead_block(repo: Repo) -> str:
+    """In-process against isolated wall time per committed run, with the machine's load."""
+    lines = [
+        "| tuners | plant runs per job | jobs | in-process | isolated | overhead | per job "
+        "| identical | namespaces | load average (start, end) |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in ISOLATION_RUNS:
+        d = repo.load(name)
+        load = ", ".join(f"{x:.2f}" for x in d["load_avg"])
+        lines.append(
+            f"| {', '.join(d['tuners'])} | {d['budget']} | {d['jobs']} | {d['in_process_s']:.2f} s | {d['isolated_s']:.2f} s "
+            f"| {d['overhead_pct']:.1f} % | {d['per_job_overhead_s']:.2f} s "
+            f"| {str(d['identical']).lower()} | {str(d['namespaces']).lower()} | {load} |"
+        )
+    return "\n".join(lines)
