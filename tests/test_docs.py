@@ -318,7 +318,8 @@ def test_committed_results_bands_of_one_paper(name: str, key: str) -> None:
 
     c = _committed(name)
     if name == "ablation.json":
-        fresh = fidelity.ablation(c["base"], c["seed"], ["pre-compensation"], [key[8:]], False)
+        effect = key.removeprefix(f"{c['base']}-no-")  # the column default-no-EFFECT
+        fresh = fidelity.ablation(c["base"], c["seed"], ["pre-compensation"], [effect], False)
     else:
         fresh = fidelity.draws(c["base"], [int(key[5:])], c["seed"], ["pre-compensation"])
     want = [b for b in c["table"][key] if b["case"].startswith("third")]
