@@ -40,6 +40,19 @@ def _nominal(robot: RobotSpec, scenario: Scenario, plant_seed: int | None) -> No
     return NominalModel.for_scenario(robot, scenario, plant_seed)
 
 
+@lru_cache(maxsize=32)
+def _reference(
+    task: Task,
+    robot: RobotSpec,
+    scenario: Scenario,
+    controller: ControllerConfig,
+    plant_seed: int | None,
+) -> Reference:
+    # a sweep runs every tuner on each (task, draw): one IK along the path for all of them
+    # (references are immutable; the key is everything Task.reference reads)
+    return task.reference(_nominal(robot, scenario, plant_seed), controller)
+
+
 @dataclass
 class RobotCell:
     """One task on one robot cell: the task, the plant scenario, the controller configuration
@@ -107,9 +120,15 @@ class RobotCell:
 
     @cached_property
     def reference(self) -> Reference:
-        """The task's reference on this cell's controller grid, built once per cell (IK along
-        the path costs ~0.1 s; references are immutable)."""
-        return self.task.reference(self.nominal, self.controller)
+        """The task's reference on this cell's controller grid, built once per task, robot,
+        scenario, controller and draw in a process (IK along the path costs ~0.1-0.4 s;
+        references are immutable)."""
+        try:
+            return _reference(
+                self.task, self.robot, self.scenario, self.controller, self.plant_seed
+            )
+        except TypeError:  # a task with unhashable fields (a user's own): built for this cell
+            return self.task.reference(self.nominal, self.controller)
 
     def signals(self, mode: str) -> FeedforwardSignals:
         """The signals of a fixed feedforward mode on this cell: ``none``, ``standard`` (unity

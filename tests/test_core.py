@@ -324,3 +324,14 @@ def test_elastic_gears_deflect_and_stiff_limit_is_rigid() -> None:
     gap_rigid = np.abs(r_rigid.q_meas - r_rigid.q).max()
     assert gap_soft > 20 * gap_rigid and gap_soft > 1e-4
     assert r_soft.fault is None
+
+
+def test_cells_of_one_task_and_draw_share_their_reference() -> None:
+    """A sweep's jobs on one (task, draw) build the IK once; another draw or controller its own."""
+    a = RobotCell.make("linear", "default", plant_seed=3)
+    b = RobotCell.make("linear", "default", plant_seed=3)
+    assert a is not b and a.reference is b.reference
+    c = RobotCell.make("linear", "default", plant_seed=4)
+    assert c.reference is not a.reference
+    d = RobotCell.make("linear", "default", plant_seed=3, servo_dt=0.002)
+    assert d.reference is not a.reference and d.reference.dt == 0.002

@@ -89,8 +89,9 @@ class Task:
 
 
 def _reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
-    # IK along a path costs ~0.1 s: callers that need one reference often keep it
-    # (:attr:`ffgym.cell.RobotCell.reference` is cached on its cell)
+    # IK along a path costs ~0.1-0.4 s: callers that need one reference often keep it
+    # (:attr:`ffgym.cell.RobotCell.reference` is cached per task, robot, scenario, controller
+    # and plant draw)
     return _build_reference(task, nominal, dt)
 
 
