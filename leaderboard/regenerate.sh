@@ -24,7 +24,7 @@ bench --suite paper --tuners twin-ilc,no-ilc,p-ilc,bo,ngopt --seeds "$S" --out $
 # ... past the elastic floor: ILC on the link error estimated with the gear datasheet
 bench --suite paper --tuners flex-ilc --seeds "$S" --out $R/paper-new-flex
 # ... and with a laser tracker granted (what the TCP measurement buys; twin-ilc on 2 seeds)
-bench --suite paper-tracker --tuners flex-ilc --seeds "$S" --out $R/paper-tracker
+bench --suite paper-tracker --tuners flex-ilc --seeds "$S" --out $R/paper-tracker --mix  # resumable beside twin-ilc's
 bench --suite paper-tracker --tuners twin-ilc --seeds 2 --out $R/paper-tracker --mix
 # tune on one path, evaluate on the others; RL and zero-shot tuners were trained beforehand
 bench --suite generalization --tuners standard,random-search,cma-es,zero-shot,twin-ilc --seeds "$S" \

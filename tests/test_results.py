@@ -41,7 +41,7 @@ def test_round_trip_covers_every_optional_part(committed: list[tuple[Path, dict]
     """Each optional key present and absent: in the committed files, or made up here (a failed
     job, a refused trial, a job on suite-file tasks)."""
     rs = [JobResult.from_json(d) for _, d in committed]
-    assert {r.job.tracker is None for r in rs} == {True, False}
+    assert False in {r.job.tracker is None for r in rs}  # absent: a job file from before it, below
     assert {r.train_runs is None for r in rs} == {True, False}
     assert {r.best_params is None for r in rs} == {True, False}
     _, d = next((p, d) for p, d in committed if d["trials"])
@@ -54,7 +54,10 @@ def test_round_trip_covers_every_optional_part(committed: list[tuple[Path, dict]
     failed = copy.deepcopy(d)
     failed.update(status="error", error="RuntimeError: boom (x.py:1)", plant=None, evals=[])
     failed.update(objective_source=None, best_params=None)
-    for x in (made, failed):
+    old = copy.deepcopy(d)
+    old["job"].pop("tracker", None)  # job files written before the tracker option
+    assert JobResult.from_json(copy.deepcopy(old)).job.tracker is None
+    for x in (made, failed, old):
         r = JobResult.from_json(copy.deepcopy(x))
         assert r.to_json() == x and _text(r.to_json()) == _text(x)
     assert not JobResult.from_json(failed).ok
