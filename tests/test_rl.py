@@ -277,7 +277,7 @@ def test_tuner_warns_on_another_plant(
         t.setup(ctx)
     # a job on another robot than the model's is another plant too
     monkeypatch.setitem(t.policy.meta, "plant_version", plant_version("default", "kr6"))
-    with pytest.warns(StalePlantWarning, match="the job's is default on ffr14"):
+    with pytest.warns(StalePlantWarning, match="today.s is default on ffr14"):
         t.setup(_ctx("lange-path2-ffr14"))
 
 

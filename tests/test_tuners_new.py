@@ -5,6 +5,7 @@ ask/tell."""
 from __future__ import annotations
 
 import dataclasses
+import warnings
 from collections import Counter
 from collections.abc import Callable
 
@@ -200,6 +201,39 @@ def test_zero_shot_proposes_without_runs_and_refines() -> None:
     spec = _spec("zero-shot", "circle-v30-0.6", 2)
     assert _told(spec, out, sig, 0) == pytest.approx(scores[0], rel=1e-9)
     assert scores[1] < scores[0]  # ILC refines it
+
+
+def test_zero_shot_model_records_todays_plant(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The shipped model records the plant it was trained on, and it is today's (a change of
+    the scenario, the robot or a controller fails here until the model is retrained); a stale
+    or missing stamp warns and is noted in every trial's info."""
+    from ffgym.baselines.ilc.zero_shot import ZeroShot
+    from ffgym.baselines.ilc.zero_shot_model import MLP
+    from ffgym.envs.common import StalePlantWarning, plant_version
+    from ffgym.trials import Seeds, TrialRunner
+
+    meta = MLP.load().meta
+    assert meta["plant_version"] == plant_version(meta["scenario"], meta["robot"])
+    cell = RobotCell.make("circle-v30-0.6", interface="velocity")
+    ctx = TrialRunner(
+        cell_for=lambda t: cell, task=cell.task.name, budget=1, objective="rmse", seeds=Seeds(0)
+    ).context()
+    tuner = ZeroShot()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", StalePlantWarning)
+        tuner.setup(ctx)  # another robot than the model's: transfer, not a stale model
+    assert tuner.plant_note is None and "plant_note" not in tuner.ask().info
+    stale = dict(meta, plant_version={**meta["plant_version"], "hash": "0" * 64})
+    real_load = MLP.load
+    monkeypatch.setattr(
+        MLP,
+        "load",
+        classmethod(lambda cls, path=None: dataclasses.replace(real_load(), meta=stale)),
+    )
+    with pytest.warns(StalePlantWarning, match="trained on plant default on ffr14 .000000000000"):
+        tuner.setup(ctx)
+    assert "zero_shot_train" in (tuner.plant_note or "")
+    assert tuner.ask().info["plant_note"] == tuner.plant_note
 
 
 def test_tuner_tables_runs_to_reach() -> None:

@@ -25,6 +25,8 @@ _LAZY = {
     "PathTuningILCEnv": "ffgym.envs.ilc",
     "FAULT_SCORE": "ffgym.trials",
     "plant_version": "ffgym.envs.common",
+    "plant_mismatch": "ffgym.envs.common",
+    "StalePlantWarning": "ffgym.envs.common",
     "measure_env_overhead": "ffgym.envs.perf",
 }
 
@@ -45,7 +47,9 @@ __all__ = [
     "LATEST_IDS",
     "PathTuningEnv",
     "PathTuningILCEnv",
+    "StalePlantWarning",
     "measure_env_overhead",
+    "plant_mismatch",
     "plant_version",
     "register_envs",
 ]

@@ -1,5 +1,5 @@
 """Pieces shared by the ffgym environments: task cells, the task descriptor, action checks,
-the plant version a trained model records."""
+the plant version a trained model records and the check of it against a job's."""
 
 from __future__ import annotations
 
@@ -214,3 +214,33 @@ def plant_version(scenario: str | Scenario, robot: str | RobotSpec) -> dict[str,
     h = hashlib.sha256(json.dumps(definition, sort_keys=True, default=str).encode())
     h.update(Path(rb.urdf).read_bytes())
     return {"scenario": sc.name, "robot": rb.name, "hash": h.hexdigest()}
+
+
+class StalePlantWarning(UserWarning):
+    """A learned model (an RL policy, the zero-shot network) trained on another plant than the
+    job's: see :func:`plant_mismatch`."""
+
+
+def plant_mismatch(
+    recorded: object, scenario: str, robot: str | RobotSpec, retrain: str
+) -> str | None:
+    """Why the plant a model was trained on (``recorded``: the :func:`plant_version` its file
+    holds) is not today's ``scenario`` on ``robot``, or None if it is the same. ``retrain``:
+    the command the message names."""
+    try:
+        now = plant_version(scenario, robot)
+    except ConfigError:  # the scenario name is gone
+        name = robot if isinstance(robot, str) else robot.name
+        now = {"scenario": scenario, "robot": name, "hash": "unknown scenario"}
+    if not isinstance(recorded, dict) or "hash" not in recorded:
+        return (
+            f"the model records no plant version; today's is {now['scenario']} on "
+            f"{now['robot']} ({now['hash'][:12]})"
+        )
+    if recorded.get("hash") == now["hash"]:
+        return None
+    return (
+        f"trained on plant {recorded.get('scenario')} on {recorded.get('robot', 'ffr14')} "
+        f"({str(recorded.get('hash'))[:12]}), today's is {now['scenario']} on {now['robot']} "
+        f"({now['hash'][:12]}): retrain it ({retrain})"
+    )

@@ -41,7 +41,8 @@ import numpy as np
 
 from ffgym.baselines.rl.common import MODEL_FILE, VECNORM_FILE, ActionMap, read_meta
 from ffgym.config import RobotSpec, load_robot
-from ffgym.envs.common import descriptor, plant_version
+from ffgym.envs.common import StalePlantWarning, descriptor
+from ffgym.envs.common import plant_mismatch as common_plant_mismatch
 from ffgym.envs.ilc import PathTuningILCEnv
 from ffgym.envs.path_tuning import PathTuningEnv
 from ffgym.errors import ConfigError
@@ -50,10 +51,6 @@ from ffgym.record import FeedforwardSignals, MeasuredRun
 from ffgym.tuning import TaskView, Trial, Tuner, TuningContext
 
 MODELS_DIR = Path(__file__).parent / "models"
-
-
-class StalePlantWarning(UserWarning):
-    """A model trained on another plant than the job's (see the module docstring)."""
 
 
 def _datasheet_robot(view: TaskView, trained_on: str) -> RobotSpec | None:
@@ -71,28 +68,14 @@ def _datasheet_robot(view: TaskView, trained_on: str) -> RobotSpec | None:
 
 def plant_mismatch(meta: dict[str, Any], view: TaskView) -> str | None:
     """Why the plant a model was trained on (``meta["plant_version"]``) is not the job's as
-    far as a tuner can know it, or None if it is the same."""
-    scenario = str(meta["env"].get("scenario", "default"))
-    robot = _datasheet_robot(view, str(meta["env"].get("robot", "ffr14")))
+    far as a tuner can know it (today's definition of the model's scenario on the job's
+    robot), or None if it is the same."""
+    env = meta["env"]
+    robot = _datasheet_robot(view, str(env.get("robot", "ffr14")))
     if robot is None:
         return f"robot {view.robot!r} cannot be loaded by name: its plant version is unknown"
-    try:
-        now = plant_version(scenario, robot)
-    except ConfigError:  # the scenario name is gone
-        now = {"scenario": scenario, "robot": view.robot, "hash": "unknown scenario"}
-    was = meta.get("plant_version")
-    if not isinstance(was, dict) or "hash" not in was:
-        return (
-            f"the model records no plant version; the job's is {now['scenario']} on "
-            f"{now['robot']} ({now['hash'][:12]})"
-        )
-    if was.get("hash") == now["hash"]:
-        return None
-    return (
-        f"trained on plant {was.get('scenario')} on {was.get('robot', 'ffr14')} "
-        f"({str(was.get('hash'))[:12]}), the job's is {now['scenario']} on {now['robot']} "
-        f"({now['hash'][:12]}): retrain it (ffgym train)"
-    )
+    scenario = str(env.get("scenario", "default"))
+    return common_plant_mismatch(meta.get("plant_version"), scenario, robot, "ffgym train")
 
 
 class _Policy:

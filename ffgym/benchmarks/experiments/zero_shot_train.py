@@ -9,7 +9,9 @@
    the weights as ``model.npz`` (numpy inference).
 
 Nothing here touches a scored plant or a held-out path; the run takes a few minutes on one
-core. Needs torch (the ``rl`` extra).
+core. Needs torch (the ``rl`` extra). The model's meta records the plant family it was trained
+on (``plant_version`` of :data:`SCENARIO` on :data:`ROBOT`), which the tuner checks against
+the job's (:class:`~ffgym.envs.common.StalePlantWarning`).
 """
 
 from __future__ import annotations
@@ -24,9 +26,14 @@ import numpy as np
 from ffgym.baselines.ilc.twin_ilc import twin_refine
 from ffgym.baselines.ilc.zero_shot_model import MLP, MODEL_FILE, N_FEATURES, features
 from ffgym.cell import RobotCell
+from ffgym.envs.common import plant_version
 from ffgym.errors import FFGymError
 from ffgym.parametrizations.sequence import ipo_knots
 from ffgym.tasks import Task, circle, custom_task, line, polyline
+
+#: the plant family of the twin it learns on (the nominal model of this scenario's reference
+#: draw on this robot)
+SCENARIO, ROBOT = "default", "ffr14"
 
 PROFILES = {
     "siasun": {},
@@ -63,6 +70,7 @@ def random_task(rng: np.random.Generator, k: int) -> Task:
         size=float(size),
         plane="other",
         controller=ctl,
+        robot=ROBOT,
         **PROFILES[ctl],
     )
 
@@ -77,7 +85,7 @@ def dataset(n_paths: int, seed: int, iterations: int) -> tuple[np.ndarray, np.nd
         task = random_task(rng, k)
         k += 1
         try:
-            cell = RobotCell.make(task, "default", interface="velocity")
+            cell = RobotCell.make(task, SCENARIO, robot=ROBOT, interface="velocity")
             ref, nom, ctl = cell.reference, cell.nominal, cell.controller
         except FFGymError:
             continue
@@ -153,6 +161,9 @@ def main(argv: list[str] | None = None) -> int:
         "command": "python -m ffgym.benchmarks.experiments.zero_shot_train "
         f"--paths {a.paths} --seed {a.seed} --iterations {a.iterations} "
         f"--steps {a.steps} --hidden {a.hidden}",
+        "scenario": SCENARIO,
+        "robot": ROBOT,
+        "plant_version": plant_version(SCENARIO, ROBOT),
         "paths": names,
         "samples": int(len(Y)),
         "data_s": round(t1 - t0, 1),
