@@ -104,6 +104,9 @@ SPEC_FIGURES = frozenset(
     {
         "14 kg", "1400 mm", "1.5 m/s", "1.48 m", "0.25 ms", "1 ms", "4 ms", "12 ms", "150 s",
         "10-12 Hz", "15-18 1/s", "10 kg", "210 kg", "0.4 m", "80 %", "10 %", "95 %", "150 Hz",
+        # the first paper's path profile (m/s^2, m/s^3), now and before; its circle's radius and
+        # the Table 4 value the profile is set from
+        "12.5 m/s", "125 m/s", "10 m/s", "100 m/s", "100 mm", "2.36 mm",
     }
 )  # fmt: skip
 _FIGURE = re.compile(
@@ -238,6 +241,12 @@ RESULTS = {
     "pre-compensation.json": "ffgym reproduce pre-compensation --json --quiet",
     "robots-calibration.json": "python -m ffgym.robots.info --calibration --json",
     "xgboost-ilc.json": "ffgym reproduce xgboost-ilc --json --quiet",
+    "xgboost-ilc-profile-7.5.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 7.5 --jerk 75",
+    "xgboost-ilc-profile-10.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 10 --jerk 100",
+    "xgboost-ilc-profile-15.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 15 --jerk 150",
+    "xgboost-ilc-profile-20.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 20 --jerk 200",
+    "xgboost-ilc-circle-12.json": "ffgym reproduce xgboost-ilc --json --quiet --lateral-accel 12",
+    "xgboost-ilc-circle-5.json": "ffgym reproduce xgboost-ilc --json --quiet --lateral-accel 5",
 }  # fmt: skip
 
 

@@ -34,8 +34,22 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 def test_ids_registered_on_import() -> None:
     ids = {k for k in gym.registry if k.startswith("ffgym/")}
     names = ("LinearPath", "CircularPath", "PathTuning", "PathTuningILC")
-    assert ids == set(ENV_IDS) == {f"ffgym/{n}-v{v}" for n in names for v in (0, 1)}
-    assert set(LATEST_IDS) == {f"ffgym/{n}-v1" for n in names}
+    assert ids == set(ENV_IDS) == {f"ffgym/{n}-v{v}" for n in names for v in (0, 1, 2)}
+    assert set(LATEST_IDS) == {f"ffgym/{n}-v2" for n in names}
+
+
+def test_v2_runs_the_paper_profile_and_older_ids_keep_theirs() -> None:
+    """v2 is v1 on the first paper's paths with their Table-4 profile; v0/v1 keep the earlier
+    one (their committed rewards below still hold)."""
+    from ffgym.tasks import get_task
+
+    for name, task in (("LinearPath", "linear"), ("CircularPath", "circle")):
+        for v, (accel, jerk) in ((0, (10.0, 100.0)), (1, (10.0, 100.0)), (2, (12.5, 125.0))):
+            env = gym.make(f"ffgym/{name}-v{v}")
+            t = env.unwrapped.slots[0].cell.task
+            assert (t.accel, t.jerk) == (accel, jerk), (name, v)
+            assert t.path == get_task(task).path
+            env.close()
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -130,11 +144,11 @@ def test_task_file_accepted_by_make() -> None:
 
 
 def test_zero_action_is_the_standard_controller_cli() -> None:
-    env = gym.make("ffgym/LinearPath-v0")
+    env = gym.make("ffgym/LinearPath-v0")  # the line on its earlier profile: linear-a10
     env.reset(seed=11)
     _, reward, *_, info = env.step(np.zeros(24, np.float32))
     seed = info["noise_seed"]
-    std = all_metrics(RobotCell.make("linear").run("standard", seed=seed))
+    std = all_metrics(RobotCell.make("linear-a10").run("standard", seed=seed))
     for k, v in std.items():
         assert info[k] == v, k
     assert reward == -std["rmse"]
@@ -145,7 +159,7 @@ def test_zero_action_is_the_standard_controller_cli() -> None:
             "-m",
             "ffgym.cli",
             "run",
-            "linear",
+            "linear-a10",
             "--feedforward",
             "standard",
             "--seed",

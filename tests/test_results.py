@@ -44,6 +44,7 @@ def test_round_trip_covers_every_optional_part(committed: list[tuple[Path, dict]
     assert False in {r.job.tracker is None for r in rs}  # absent: a job file from before it, below
     assert {r.train_runs is None for r in rs} == {True, False}
     assert {r.best_params is None for r in rs} == {True, False}
+    assert any(r.tasks_sha256 for r in rs)  # absent: a job file from before the digests, below
     _, d = next((p, d) for p, d in committed if d["trials"])
     made = copy.deepcopy(d)
     made["job"] = {**made["job"], "task_defs": {"mine": {"path": [[0.0, 1.0]]}}}
@@ -56,6 +57,7 @@ def test_round_trip_covers_every_optional_part(committed: list[tuple[Path, dict]
     failed.update(objective_source=None, best_params=None)
     old = copy.deepcopy(d)
     old["job"].pop("tracker", None)  # job files written before the tracker option
+    old.pop("tasks_sha256", None)  # ... and before the task digests
     assert JobResult.from_json(copy.deepcopy(old)).job.tracker is None
     for x in (made, failed, old):
         r = JobResult.from_json(copy.deepcopy(x))

@@ -648,6 +648,45 @@ def test_legacy_results_load_and_are_marked() -> None:
     assert job["job"]["job_id"] not in results.finished_ids(legacy[0].parents[1])
 
 
+def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The job file holds the digest of each task it ran on (training and held out); once a
+    named task's definition changes, the record and the report say so."""
+    from ffgym.benchmarks.jobresult import JobResult
+    from ffgym.benchmarks.report import write_report
+    from ffgym.benchmarks.suites import Condition
+    from ffgym.tasks import catalogue, get_task
+
+    spec = JobSpec("rules", "linear", "standard", 0, 1, "rmse")
+    spec = dataclasses.replace(spec, heldout=(Condition("circle", "circle"),))
+    out = harness.run_job(spec)
+    assert out["tasks_sha256"] == {
+        "linear": get_task("linear").digest(),
+        "circle": get_task("circle").digest(),
+    }
+    job = JobResult.from_json(out)
+    assert job.changed_tasks == []
+    text = write_report([job], tmp_path / "a").read_text()
+    assert "earlier definition" not in text
+    results.write_job(tmp_path / "out", out)
+    assert results.finished_ids(tmp_path / "out") == {job.job_id}
+    # the same line, 1 m/s^2 more acceleration: another task for the results
+    monkeypatch.setitem(
+        catalogue.TASKS, "linear", dataclasses.replace(get_task("linear"), accel=13.5)
+    )
+    assert job.changed_tasks == ["linear"]
+    text = write_report([job], tmp_path / "b").read_text()
+    assert "**1 of these jobs ran on an earlier definition of their task** (`linear`" in text
+    # ... and a resume reruns it instead of skipping it
+    assert results.finished_ids(tmp_path / "out") == set()
+    # prose is not the definition
+    monkeypatch.setitem(
+        catalogue.TASKS, "circle", dataclasses.replace(get_task("circle"), description="new")
+    )
+    assert job.changed_tasks == ["linear"]
+
+
 # --------------------------------------------------------------------------- the laser tracker
 
 

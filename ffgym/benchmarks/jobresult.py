@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ffgym.benchmarks.suites import DEFAULT_ROBOT
+from ffgym.benchmarks.suites import DEFAULT_ROBOT, changed_tasks
 from ffgym.errors import ResultsError
 
 JOB_SCHEMA = "ffgym.bench.job/2"
@@ -372,6 +372,8 @@ class JobResult:
     wall_s: float
     train_runs: int | None = None  # plant runs of offline training (RL policies); None: none
     traceback: str | None = None  # of a failed job, beside the one-line ``error``
+    # Task.digest() of each task the job ran on, by name; None: a file from before the digests
+    tasks_sha256: Mapping[str, str] | None = None
 
     @property
     def job_id(self) -> str:
@@ -386,6 +388,14 @@ class JobResult:
         """Written before the benchmark rules (schema ``ffgym.bench.job/1``)."""
         return self.schema in LEGACY_JOB_SCHEMAS
 
+    @property
+    def changed_tasks(self) -> list[str]:
+        """The tasks this job ran on whose definition has changed since (or is gone): its
+        results are not comparable with a rerun's. Empty for a file without digests."""
+        if self.tasks_sha256 is None:
+            return []
+        return changed_tasks(self.tasks_sha256, self.job.task_defs or {}, self.job.suite)
+
     def evaluation(self, condition: str) -> Evaluation | None:
         return next((e for e in self.evals if e.condition == condition), None)
 
@@ -399,7 +409,10 @@ class JobResult:
             )
         legacy = d["schema"] in LEGACY_JOB_SCHEMAS
         d = _fields(
-            d, what, _JOB_KEYS + (() if legacy else _RULES_KEYS), ("train_runs", "traceback")
+            d,
+            what,
+            _JOB_KEYS + (() if legacy else _RULES_KEYS),
+            ("train_runs", "traceback", "tasks_sha256"),
         )
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
@@ -424,6 +437,7 @@ class JobResult:
             wall_s=d["wall_s"],
             train_runs=d.get("train_runs"),
             traceback=d.get("traceback"),
+            tasks_sha256=_digests(d.get("tasks_sha256"), what),
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -442,6 +456,8 @@ class JobResult:
         d["trials"] = [t.to_json() for t in self.trials]
         d["evals"] = [e.to_json() for e in self.evals]
         d["best_params"] = None if self.best_params is None else list(self.best_params)
+        if self.tasks_sha256 is not None:  # the harness adds it once the plant is drawn
+            d["tasks_sha256"] = dict(self.tasks_sha256)
         d["n_runs"] = self.n_runs
         if not self.is_legacy:
             d["n_refused"] = self.n_refused
@@ -461,6 +477,16 @@ class JobResult:
         if r.ok and len(r.trials) != r.n_runs:
             raise ResultsError(f"{what}: n_runs = {r.n_runs} but {len(r.trials)} trials logged")
         return r
+
+
+def _digests(d: Any, what: str) -> dict[str, str] | None:
+    if d is None:
+        return None
+    if not isinstance(d, Mapping) or not all(
+        isinstance(k, str) and isinstance(v, str) for k, v in d.items()
+    ):
+        raise ResultsError(f"{what}: tasks_sha256 is not an object of task name -> digest")
+    return dict(d)
 
 
 def as_results(jobs: Iterable[JobResult | Mapping[str, Any]]) -> list[JobResult]:

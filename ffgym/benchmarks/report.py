@@ -307,6 +307,15 @@ def write_report(
             "scenario's reference draw, metrics covered the whole run); regenerate them with "
             "`ffgym bench` before comparing them with new results.",
         ]
+    changed = sorted({t for j in jobs for t in j.changed_tasks})
+    if changed:
+        n = sum(bool(j.changed_tasks) for j in jobs)
+        lines += [
+            "",
+            f"**{n} of these jobs ran on an earlier definition of their task** "
+            f"({', '.join(f'`{t}`' for t in changed)}: the task digest in the job file is not "
+            "today's definition); rerun them before comparing them with new results.",
+        ]
     made = {n for names in plots.values() for n in names}
     for suite in suites:
         lines += ["", f"## Suite `{suite}`"]

@@ -20,13 +20,14 @@ from __future__ import annotations
 
 import hashlib
 import json
+from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ffgym.baselines.registry import is_path
 from ffgym.benchmarks.isolation import Isolation, isolated_class
-from ffgym.errors import ConfigError
+from ffgym.errors import ConfigError, FFGymError
 from ffgym.seeds import PUBLIC_SALT, salt_id
 from ffgym.tasks import Task, build_task, get_task
 
@@ -353,6 +354,30 @@ def job_task(spec: JobSpec, name: str) -> Task:
     if d is None:
         return get_task(name)
     return build_task(name, d, spec.suite)
+
+
+def task_digests(spec: JobSpec) -> dict[str, str]:
+    """:meth:`Task.digest <ffgym.tasks.Task.digest>` of every task a job runs on (training,
+    held-out, trial tasks), by name: what its job file records."""
+    names = dict.fromkeys([spec.task, *(c.task for c in spec.heldout), *spec.trial_tasks])
+    return {n: job_task(spec, n).digest() for n in names}
+
+
+def changed_tasks(
+    recorded: Mapping[str, str], task_defs: Mapping[str, Any], suite: str
+) -> list[str]:
+    """The tasks of ``recorded`` (a job file's ``tasks_sha256``) whose definition today (the
+    job's own ``task_defs``, else the named task) is not the one the job ran on, or is gone."""
+    out = []
+    for name, digest in recorded.items():
+        d = task_defs.get(name)
+        try:
+            now = (get_task(name) if d is None else build_task(name, d, suite)).digest()
+        except FFGymError:
+            now = None
+        if now != digest:
+            out.append(name)
+    return out
 
 
 def expand(

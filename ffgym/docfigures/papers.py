@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 
 from ffgym.docfigures.common import Repo, fenced
+from ffgym.papers import FIRST_T3, FIRST_T4
 
 #: (task, feedforward) rows of the calibration table
 CALIBRATION_ROWS: tuple[tuple[str, str], ...] = (
@@ -254,6 +255,66 @@ def lange_servo_block(repo: Repo) -> str:
             f"| {std['path2_max_encoder_mm'] / std['paper_path2_max_mm']:.2f} "
             f"| {std['path1_circle_radius_error_encoder_mm']:+.2f} "
             f"| {g('universal')} | {g('adapted-max-path')} | {g('commands-max-path')} |"
+        )
+    return "\n".join(lines)
+
+
+#: the path-profile study of docs/xgboost_ilc.md (``ffgym reproduce xgboost-ilc --json --accel A
+#: --jerk J``; the profile is read from each file): the files of docs/results, ``xgboost-ilc`` =
+#: the tasks as defined
+XGBOOST_PROFILE: tuple[str, ...] = (
+    "xgboost-ilc-profile-7.5",
+    "xgboost-ilc-profile-10",
+    "xgboost-ilc",
+    "xgboost-ilc-profile-15",
+    "xgboost-ilc-profile-20",
+    "xgboost-ilc-circle-12",
+    "xgboost-ilc-circle-5",
+)
+
+
+def xgboost_profile_block(repo: Repo) -> str:
+    """Per path profile of the first paper's two tasks: the line's Table 4 from the encoders
+    (before / after), the circle's speed, and the band rows of both tasks (gains, starting
+    points in band)."""
+    from ffgym.tasks import get_task
+
+    p4 = FIRST_T4["linear"]
+    radius = get_task("circle").size / 2
+
+    def paper_gain(task: str) -> float:
+        t3 = FIRST_T3[task]
+        return float(np.sqrt(np.mean(np.square(t3["before"])) / np.mean(np.square(t3["after"]))))
+
+    lines = [
+        "| accel (m/s^2) / jerk (m/s^3) / lateral accel (m/s^2) | line mean before / after (mm) "
+        "| line max before / after (mm) | line gain | circle speed (m/s) | circle gain "
+        "| starting points in band: line, circle (of 6 each) |",
+        "|---|---|---|---|---|---|---|",
+        f"| paper (not given) | {p4['mean'][0]:.2f} / {p4['mean'][1]:.2f} "
+        f"| {p4['max'][0]:.2f} / {p4['max'][1]:.2f} | {paper_gain('linear'):.2f}x | 1.5 "
+        f"| {paper_gain('circle'):.2f}x | |",
+    ]
+    for name in XGBOOST_PROFILE:
+        d = repo.load(name)
+        prof = d["profile"]["circle"]
+        band = {b["case"]: b for b in d["bands"]}
+
+        def g(task: str) -> str:
+            b = band[f"first, {task}, RMS-over-joints RMSE ratio"]
+            return f"{b['ratio']:.2f}x" + ("" if b["ok"] else "*")
+
+        def starts(task: str) -> int:
+            return sum(b["ok"] for c, b in band.items() if c.startswith(f"first, {task}, nominal"))
+
+        mean = [d[f"cart_mean_{k}_encoder_mm"]["linear"] for k in ("model", "tuned")]
+        mx = [d[f"cart_max_{k}_encoder_mm"]["linear"] for k in ("model", "tuned")]
+        speed = min(1.5, float(np.sqrt(prof["lateral_accel"] * radius)))
+        shipped = " (the tasks)" if name == "xgboost-ilc" else ""
+        lines.append(
+            f"| {prof['accel']:g} / {prof['jerk']:g} / {prof['lateral_accel']:g}{shipped} "
+            f"| {mean[0]:.2f} / {mean[1]:.2f} | {mx[0]:.2f} / {mx[1]:.2f} | {g('linear')} "
+            f"| {speed:.2f} | {g('circle')} | {starts('linear')}, {starts('circle')} |"
         )
     return "\n".join(lines)
 

@@ -58,7 +58,8 @@ class PathTuningILCEnv(PathTuningEnv):
     over the whole run before the benchmark rules (measured, over the motion, since); reward
     of the true motion. v1: reward of the measurements by default and both metric sets in
     ``info``, as :class:`~ffgym.envs.path_tuning.PathTuningEnv` v1; the observation is
-    unchanged (it was measured already).
+    unchanged (it was measured already). v2: v1 with the default task ``linear`` on its
+    Table-4 path profile (v0/v1: ``linear-a10``), as PathTuningEnv v2.
     """
 
     def __init__(

@@ -36,16 +36,18 @@ _BLANK = (480, 640, 3)
 
 #: where the reward comes from: the measurements (the harness's score of a trial) or the truth
 REWARD_SOURCES = ("measured", "true")
-#: behaviour versions of the ids (``-v0``, ``-v1``): see the class docstring's version history
+#: reward and ``info`` behaviours of the ids (``-v0``; ``-v1`` and ``-v2``): see the class
+#: docstring's version history
 VERSIONS = (0, 1)
 
 
 class PathTuningEnv(gym.Env):
     """Tune the feedforward of an industrial robot for one execution of a Cartesian path.
 
-    Ids: ``ffgym/PathTuning-v1`` (any task), ``ffgym/LinearPath-v1`` (``task="linear"``,
-    ``parametrization="vff-poly"``), ``ffgym/CircularPath-v1`` (``task="circle"``,
-    ``parametrization="vff-poly"``), and their ``-v0`` versions (see *Version history*).
+    Ids: ``ffgym/PathTuning-v2`` (any task; default ``linear``), ``ffgym/LinearPath-v2``
+    (``task="linear"``, ``parametrization="vff-poly"``), ``ffgym/CircularPath-v2``
+    (``task="circle"``, ``parametrization="vff-poly"``), and their ``-v1`` and ``-v0`` versions
+    (see *Version history*).
     Variants are keyword arguments, never copied classes.
 
     **Episode.** ``reset`` picks the task (uniformly from ``task`` with the env's ``np_random``
@@ -132,7 +134,11 @@ class PathTuningEnv(gym.Env):
     **Version history** v0: first release; reward of the true motion, true metrics flat in
     ``info``. v1: reward of the measurements by default (``reward_source``), ``info`` carries
     both metric sets (``metrics``, ``measured_metrics``), ``tracker``; ``task_file`` (accepted
-    by both versions).
+    by both versions). v2: v1 on the first paper's paths with the path profile of its Table 4
+    (``linear``, ``circle``: 12.5 m/s^2, 125 m/s^3); the v0 and v1 ids keep the earlier
+    profile (``linear-a10``, ``circle-a10``: 10 m/s^2, 100 m/s^3), so their results stay
+    what they were. The class's ``version`` argument (0 or 1) is the reward and ``info``
+    behaviour; the v2 ids pass 1.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}

@@ -7,26 +7,42 @@ _ILC = "ffgym.envs.ilc:PathTuningILCEnv"
 
 #: env id -> (entry point, default kwargs). Variants are keyword arguments, not copied classes.
 #: ``version`` selects the behaviour of an id (the class docstrings' version history): the
-#: ``-v0`` ids keep the reward of the true motion and their flat ``info``.
+#: ``-v0`` ids keep the reward of the true motion and their flat ``info``; ``-v2`` is ``-v1``
+#: on the first paper's paths with their Table-4 path profile.
 ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
-    "ffgym/LinearPath-v0": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 0}),
+    # v0/v1 keep the first paper's paths on their earlier profile (``linear-a10``, ``circle-a10``)
+    "ffgym/LinearPath-v0": (
+        _PATH,
+        {"task": "linear-a10", "parametrization": "vff-poly", "version": 0},
+    ),
     "ffgym/CircularPath-v0": (
         _PATH,
-        {"task": "circle", "parametrization": "vff-poly", "version": 0},
+        {"task": "circle-a10", "parametrization": "vff-poly", "version": 0},
     ),
-    "ffgym/PathTuning-v0": (_PATH, {"task": "linear", "version": 0}),
-    "ffgym/PathTuningILC-v0": (_ILC, {"task": "linear", "version": 0}),
-    "ffgym/LinearPath-v1": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 1}),
+    "ffgym/PathTuning-v0": (_PATH, {"task": "linear-a10", "version": 0}),
+    "ffgym/PathTuningILC-v0": (_ILC, {"task": "linear-a10", "version": 0}),
+    "ffgym/LinearPath-v1": (
+        _PATH,
+        {"task": "linear-a10", "parametrization": "vff-poly", "version": 1},
+    ),
     "ffgym/CircularPath-v1": (
+        _PATH,
+        {"task": "circle-a10", "parametrization": "vff-poly", "version": 1},
+    ),
+    "ffgym/PathTuning-v1": (_PATH, {"task": "linear-a10", "version": 1}),
+    "ffgym/PathTuningILC-v1": (_ILC, {"task": "linear-a10", "version": 1}),
+    # v2: the v1 envs on the first paper's paths with their Table-4 profile (``linear``, ``circle``)
+    "ffgym/LinearPath-v2": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 1}),
+    "ffgym/CircularPath-v2": (
         _PATH,
         {"task": "circle", "parametrization": "vff-poly", "version": 1},
     ),
-    "ffgym/PathTuning-v1": (_PATH, {"task": "linear", "version": 1}),
-    "ffgym/PathTuningILC-v1": (_ILC, {"task": "linear", "version": 1}),
+    "ffgym/PathTuning-v2": (_PATH, {"task": "linear", "version": 1}),
+    "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear", "version": 1}),
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 #: the newest version of every id
-LATEST_IDS: tuple[str, ...] = tuple(i for i in ENV_IDS if i.endswith("-v1"))
+LATEST_IDS: tuple[str, ...] = tuple(i for i in ENV_IDS if i.endswith("-v2"))
 
 
 def register_envs() -> None:

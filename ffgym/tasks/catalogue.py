@@ -39,6 +39,16 @@ PERIODS = 3
 PERIODIC_MEASURE = (1.0 / PERIODS, 1.0 - 1.0 / PERIODS)
 
 
+#: the first paper's path acceleration (m/s^2) and jerk (m/s^3), one pair for its line and its
+#: circle (one robot, one controller). The paper gives length, radius and the 1.5 m/s speed,
+#: not these: they are set so that the line's Cartesian maximum before optimisation (nominal
+#: feedforward, encoder view, reference draw) is its Table 4's 2.36 mm, an error the paper says
+#: "mainly originates from the tracking deviation in the start and end segments"
+#: (docs/xgboost_ilc.md, "The path profile"; earlier versions ran both on the defaults 10 and
+#: 100, kept as the tasks ``linear-a10`` and ``circle-a10``)
+FIRST_ACCEL, FIRST_JERK = 12.5, 125.0
+
+
 def _periodic(one: Path) -> Path:
     return chain(*([one] * PERIODS))
 
@@ -50,6 +60,8 @@ TASKS: dict[str, Task] = {
             "linear",
             line((1.0, -0.7, 0.6), (1.0, 0.7, 0.6)),
             speed=1.5,
+            accel=FIRST_ACCEL,
+            jerk=FIRST_JERK,
             kind="line",
             size=1.4,
             plane="horizontal",
@@ -61,6 +73,8 @@ TASKS: dict[str, Task] = {
             "circle",
             circle((0.9, 0.0, 0.7), 0.1),
             speed=1.5,
+            accel=FIRST_ACCEL,
+            jerk=FIRST_JERK,
             kind="circle",
             size=0.2,
             plane="horizontal",
@@ -158,6 +172,22 @@ TASKS.update(
             description=f"{TASKS[n].description} (on FFR14)",
         )
         for n in FFR14_VERSIONS
+    }
+)
+
+#: the first paper's paths on the profile they had before it was set from the paper's Table 4
+#: (the task defaults): what results written before ran, and what the -v0/-v1 env ids keep
+EARLIER_PROFILE: tuple[str, ...] = ("linear", "circle")
+TASKS.update(
+    {
+        f"{n}-a10": dataclasses.replace(
+            TASKS[n],
+            name=f"{n}-a10",
+            accel=10.0,
+            jerk=100.0,
+            description=f"{TASKS[n].description} (earlier profile: 10 m/s^2, 100 m/s^3)",
+        )
+        for n in EARLIER_PROFILE
     }
 )
 

@@ -8,6 +8,7 @@ of a task's metric window (``Task.measure``); task files use it too.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -74,6 +75,21 @@ class Task:
 
     def controller_config(self) -> ControllerConfig:
         return get_controller(self.controller)
+
+    def digest(self) -> str:
+        """SHA-256 of what the task makes the robot do (every field but the prose:
+        ``description``, ``source``): a job file records it, so a result stays tied to the
+        definition it ran on when a named task changes."""
+        import hashlib
+        import json
+
+        d = dataclasses.asdict(self)
+        d.pop("description")
+        d.pop("source")
+        text = json.dumps(
+            d, sort_keys=True, default=lambda o: o.tolist() if isinstance(o, np.ndarray) else str(o)
+        )
+        return hashlib.sha256(text.encode()).hexdigest()
 
     def motion(self, dt: float) -> Motion:
         return plan_motion(self.path, self.speed, self.accel, self.jerk, self.lateral_accel, dt)

@@ -14,9 +14,10 @@ preprint, Preprints.org 202511.2049, 26 November 2025 (authors not verified; see
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +32,7 @@ from ffgym.cliutil import (
     add_quiet,
     add_scenario,
     add_seed,
+    positive_float,
     positive_int,
     progress,
     require,
@@ -40,7 +42,7 @@ from ffgym.feedforward import nominal_torque
 from ffgym.metrics import all_metrics, torque_residual_rmse
 from ffgym.papers import FIRST_T2, FIRST_T3, FIRST_T4
 from ffgym.record import RunRecord
-from ffgym.tasks import get_task
+from ffgym.tasks import Task, get_task
 from ffgym.trials import Refusal, Seeds, TrialRunner, evaluate, measured_run
 from ffgym.tuning import TaskView
 
@@ -51,7 +53,7 @@ PAPER_T2, PAPER_T3, PAPER_T4 = FIRST_T2, FIRST_T3, FIRST_T4
 
 
 def run_protocol(
-    task: str,
+    task: str | Task,
     seed: int = 0,
     scenario: str = "default",
     budget: int = 20,
@@ -61,13 +63,14 @@ def run_protocol(
 ) -> tuple[XGBoostILC, RobotCell, TrialRunner]:
     """Tune ``task`` with the xgboost-ilc tuner through the one trial loop (trial ``i`` gets
     the noise seed ``Seeds(seed).trial(i)``) on the plant draw ``plant_seed`` (None: the
-    scenario's reference draw)."""
+    scenario's reference draw); ``task``: a named task or a :class:`~ffgym.tasks.Task`."""
     cell = RobotCell.make(task, scenario, robot=robot, plant_seed=plant_seed)
+    name = cell.task.name
     runner = TrialRunner(
         cell_for=lambda t: (
-            cell if t == task else RobotCell.make(t, scenario, robot=robot, plant_seed=plant_seed)
+            cell if t == name else RobotCell.make(t, scenario, robot=robot, plant_seed=plant_seed)
         ),
-        task=task,
+        task=name,
         budget=budget,
         objective="rmse",
         seeds=Seeds(seed),
@@ -104,13 +107,31 @@ def reproduce(
     scenario: str = "default",
     on_task: Callable[[], object] | None = None,
     plant_seed: int | None = None,
+    profile: Mapping[str, float] | None = None,
 ) -> dict[str, Any]:
     """Tables 2-4 on both tasks; ``robot`` None: the tasks' own robot (``Task.robot``,
-    ``ffr14``); ``on_task`` is called after each task (progress)."""
+    ``ffr14``); ``on_task`` is called after each task (progress); ``profile``: ``accel``
+    (m/s^2), ``jerk`` (m/s^3) and/or ``lateral_accel`` (m/s^2, the circle's speed) set on both
+    paths (``--accel``/``--jerk``/``--lateral-accel``, a sensitivity study; None: the tasks as
+    defined)."""
     robot = robot or get_task(TASKS[0]).robot
+    prof = dict(profile or {})
+    tasks = {
+        t: dataclasses.replace(
+            k,
+            accel=prof.get("accel", k.accel),
+            jerk=prof.get("jerk", k.jerk),
+            lateral_accel=prof.get("lateral_accel", k.lateral_accel),
+        )
+        for t, k in ((t, get_task(t)) for t in TASKS)
+    }
     out: dict[str, Any] = {
         "robot": robot,
         "plant_seed": plant_seed,
+        "profile": {
+            t: {"accel": k.accel, "jerk": k.jerk, "lateral_accel": k.lateral_accel}
+            for t, k in tasks.items()
+        },
         "cart_mean_before_mm": {},
         "cart_mean_after_mm": {},
         "cart_max_before_mm": {},
@@ -124,7 +145,7 @@ def reproduce(
     t_start = time.perf_counter()
     for task in TASKS:
         tuner, cell, runner = run_protocol(
-            task,
+            tasks[task],
             seed,
             scenario,
             robot=robot,
@@ -147,8 +168,11 @@ def reproduce(
             recs[name] = rec
         m = {k: all_metrics(r) for k, r in recs.items()}
         for k, r in recs.items():  # as the paper measured: the controller's encoder logs
-            enc = all_metrics(measured_run(r, cell))["joint_rmse_mrad"]
-            out[f"joint_rmse_{k}_encoder_mrad_{task}"] = enc
+            me = all_metrics(measured_run(r, cell))
+            out[f"joint_rmse_{k}_encoder_mrad_{task}"] = me["joint_rmse_mrad"]
+            # Table 4 "calculated using the actual joint values": TCP by FK of the encoders
+            out.setdefault(f"cart_mean_{k}_encoder_mm", {})[task] = me["cart_mean_mm"]
+            out.setdefault(f"cart_max_{k}_encoder_mm", {})[task] = me["cart_max_mm"]
         before, after, std = (m[k]["joint_rmse_mrad"] for k in ("model", "tuned", "standard"))
         out[f"joint_rmse_before_mrad_{task}"] = before
         out[f"joint_rmse_after_mrad_{task}"] = after
@@ -280,8 +304,10 @@ def format_tables(r: dict[str, Any]) -> str:
         ]
     lines += [
         "",
-        "Table 4  Cartesian error (mm), before (model tau_ff) / after",
-        f"  {'':<20}{'paper pre':>10}{'paper post':>11}{'std':>8}{'before':>8}{'after':>8}",
+        "Table 4  Cartesian error (mm), before (model tau_ff) / after; true motion, and from "
+        "the encoders by FK as the paper computed it",
+        f"  {'':<20}{'paper pre':>10}{'paper post':>11}{'std':>8}{'before':>8}{'after':>8}"
+        f"{'enc before':>12}{'enc after':>11}",
     ]
     for task in TASKS:
         for key, name in (("mean", "average"), ("max", "maximum")):
@@ -290,6 +316,8 @@ def format_tables(r: dict[str, Any]) -> str:
                 f"  {task + ' ' + name:<20}{pp[0]:>10.2f}{pp[1]:>11.2f}"
                 f"{r[f'cart_{key}_standard_mm'][task]:>8.2f}"
                 f"{r[f'cart_{key}_before_mm'][task]:>8.2f}{r[f'cart_{key}_after_mm'][task]:>8.2f}"
+                f"{r[f'cart_{key}_model_encoder_mm'][task]:>12.2f}"
+                f"{r[f'cart_{key}_tuned_encoder_mm'][task]:>11.2f}"
             )
     lines.append(f"\n(jacobian={r['jacobian']}, seed {r['seed']}, {r['wall_s']:.0f} s)")
     return "\n".join(lines)
@@ -319,6 +347,29 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         help="a shipped robot name or a URDF path (default: the tasks' robot, ffr14)",
     )
+    ap.add_argument(
+        "--accel",
+        type=positive_float,
+        default=None,
+        metavar="M/S2",
+        help="path acceleration limit of both paths, m/s^2 (a sensitivity study; default: the "
+        "tasks' own, 12.5)",
+    )
+    ap.add_argument(
+        "--jerk",
+        type=positive_float,
+        default=None,
+        metavar="M/S3",
+        help="path jerk limit of both paths, m/s^3 (default: the tasks' own, 125)",
+    )
+    ap.add_argument(
+        "--lateral-accel",
+        type=positive_float,
+        default=None,
+        metavar="M/S2",
+        help="curves are slowed to this lateral acceleration, m/s^2 (the circle's speed; "
+        "default: the tasks' own, 25)",
+    )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
     require("ml", "ffgym reproduce xgboost-ilc")
@@ -332,6 +383,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             scenario=args.scenario,
             on_task=bar.update,
             plant_seed=args.plant_seed,
+            profile={
+                k: v
+                for k, v in (
+                    ("accel", args.accel),
+                    ("jerk", args.jerk),
+                    ("lateral_accel", args.lateral_accel),
+                )
+                if v is not None
+            },
         )
     print(json.dumps(r, indent=1) if args.json else format_tables(r))
     return 0
