@@ -59,6 +59,8 @@ BAD_INPUT: list[tuple[str, tuple[str, ...], str]] = [
     ("", ("reproduce", "lange", "--servo", "integral_corner_ratio=1,2"), "takes one number"),
     ("", ("reproduce", "lange", "--servo", "position_vff_gain=1.5"), "within [0, 1], got 1.5"),
     ("", ("reproduce", "lange", "--servo", "position_vff_gain=x"), "expected a number, got 'x'"),
+    ("", ("reproduce", "xgboost-ilc", "--accel", "0"), "expected a finite number > 0, got 0"),
+    ("", ("reproduce", "xgboost-ilc", "--lateral-accel", "-5"), "expected a finite number > 0"),
     ("", ("reproduce", "pre-compensation", "--seed", "-3"), "integer >= 0"),
     ("", ("reproduce", "xgboost-ilc", "--trees", "0"), "integer >= 1"),
     ("", ("reproduce", "lange", "--plant-seed", "-1"), "--plant-seed: expected an integer >= 0"),
