@@ -290,6 +290,46 @@ def test_declared_attributes_come_from_the_tuner_process() -> None:
         t.close()
 
 
+def test_spares_serve_the_next_job_and_a_warmed_one_only_its_tuner() -> None:
+    """The fresh spare serves the next job of any tuner; after two jobs in a row of one tuner a
+    second spare imports that tuner's modules and serves only that tuner's next job: the first
+    job of another tuner gets the fresh one, and the warmed one is ended."""
+    from ffgym.benchmarks.isolation import process as P
+
+    (spec,) = _jobs(["random-search"], budget=1)
+    seeds = harness.job_seeds(spec)
+    cell = harness.make_cell(spec, plant_seed=seeds.plant)
+    runner = TrialRunner(
+        cell_for=lambda t: cell, task=spec.task, budget=1, objective=spec.objective,
+        seeds=seeds, parametrization="vff-poly",
+    )  # fmt: skip
+    ctx = runner.context()
+    iso = Isolation(mode="on")
+    P._end_spares()
+    P._last = None
+
+    def job(load: str) -> P.TunerProcess:
+        t = start_tuner(load, iso)
+        t.setup(ctx)
+        t.close()
+        return t._process
+
+    job("random-search")  # first of its kind: nothing to warm
+    assert P._warm is None and P._spare is not None
+    fresh = P._spare
+    assert job("random-search") is fresh  # the fresh spare served the second job ...
+    warm = P._warm  # ... which warmed one for random-search
+    assert warm is not None and warm.warmed_for == "random-search" and warm is not P._spare
+    fresh = P._spare
+    assert job("cma-es") is fresh  # another tuner: the fresh spare, never the warmed one
+    assert warm.proc is None  # ended
+    job("cma-es")
+    warm = P._warm
+    assert warm is not None and warm.warmed_for == "cma-es"
+    assert job("cma-es") is warm  # the third in a row: the spare warmed for it
+    P._end_spares()
+
+
 # --------------------------------------------------------------------------- the pipe
 
 

@@ -9,8 +9,9 @@ out, a process that dies, exits or sends a malformed reply, and an exception of 
 raise :class:`TunerProcessError` with one line naming the call and why, and the process is ended
 (its whole process group; in a PID namespace every process it started).
 
-A harness process keeps one spare tuner process (:func:`acquire`, :func:`start_spare`,
-:func:`warm_spare`) so that the next job's interpreter starts while a job runs.
+A harness process keeps spare tuner processes (:func:`acquire`, :func:`start_spare`,
+:func:`warm_spare`) so that the next job's interpreter starts while a job runs: a fresh one
+for any tuner, and one that has imported one tuner's modules, for that tuner only.
 """
 
 from __future__ import annotations
@@ -173,60 +174,83 @@ class TunerProcess:
     close = kill  # the job has its answers: nothing of the process is needed
 
 
-# A spare process per harness process: started while a job runs (a fresh interpreter that
-# imports ffgym meanwhile), it serves the next job if that job runs with the same limits and
-# environment (else it is ended). When two jobs in a row are of one tuner (a sweep's seeds), the
-# spare also imports what that tuner imported in its setup (warm_spare); it is then kept for
-# that tuner only. Never two jobs in one process, and a process only ever holds one tuner's
-# code: the modules a tuner names are imported for that tuner alone.
+# Spare processes per harness process. The fresh spare (_spare) is started while a job runs (an
+# interpreter that imports ffgym meanwhile) and serves the next job if that job runs with the
+# same limits and environment (else it is ended). When two jobs in a row are of one tuner (a
+# sweep's seeds), a second spare (_warm) also imports what that tuner imported in its setup
+# (warm_spare) and is kept for that tuner only; the fresh spare stays fresh, so the first job of
+# the next tuner does not wait for an interpreter. Never two jobs in one process, and a process
+# only ever holds one tuner's code: the modules a tuner names are imported for that tuner alone.
 _spare: TunerProcess | None = None
+_warm: TunerProcess | None = None
 _last: str | None = None  # the tuner of the job before
 
 
-def _end_spare() -> None:
-    global _spare
-    if _spare is not None:
-        _spare.kill()
-        _spare = None
+def _end_spares() -> None:
+    global _spare, _warm
+    for p in (_spare, _warm):
+        if p is not None:
+            p.kill()
+    _spare = _warm = None
 
 
-atexit.register(_end_spare)
+atexit.register(_end_spares)
+
+
+def _fits(p: TunerProcess | None, key: Any) -> bool:
+    return p is not None and p.key == key and p.alive()
 
 
 def acquire(iso: Isolation, load: str, env: dict[str, str]) -> TunerProcess:
-    """A tuner process for one job of ``load``: the spare where it fits."""
-    global _spare, _last
+    """A tuner process for one job of ``load``: the spare warmed for it, else the fresh spare,
+    where they fit."""
+    global _spare, _warm, _last
     key = (iso, sorted(env.items()))
-    spare, _spare = _spare, None
-    if spare is not None and spare.key == key and spare.warmed_for in (None, load):
-        process = spare if spare.alive() else TunerProcess(iso, env, key)
+    warm, _warm = _warm, None
+    if warm is not None and warm.warmed_for == load and _fits(warm, key):
+        process = warm
     else:
-        if spare is not None:
-            spare.kill()
-        process = TunerProcess(iso, env, key)
+        if warm is not None:  # another tuner's modules: never another tuner's process
+            warm.kill()
+        spare, _spare = _spare, None
+        if _fits(spare, key):
+            assert spare is not None
+            process = spare
+        else:
+            if spare is not None:
+                spare.kill()
+            process = TunerProcess(iso, env, key)
     process.load, process.repeat, _last = load, _last == load, load
     return process
 
 
 def start_spare(process: TunerProcess, env: dict[str, str]) -> None:
-    """Start the spare for the next job (the limits and environment of ``process``'s)."""
+    """Have a fresh spare for the next job (the limits and environment of ``process``'s): the
+    one there if it fits, else a new one."""
     global _spare
-    _end_spare()
+    if _fits(_spare, process.key):
+        return
+    if _spare is not None:
+        _spare.kill()
     _spare = TunerProcess(process.iso, env, process.key)
 
 
 def warm_spare(process: TunerProcess, used: int) -> None:
-    """The second job in a row of one tuner: let the spare import what it imported so far."""
-    spare = _spare
-    if not process.repeat or spare is None or spare.key != process.key or spare.warmed_for:
+    """The second job in a row of one tuner: start a spare for that tuner that imports what it
+    imported so far."""
+    global _warm
+    if not process.repeat or (_warm is not None and _warm.warmed_for == process.load):
         return
     names = process.call("modules", {"runs_used": used})[0].get("value")
     if not isinstance(names, list) or len(names) > 50_000:
         raise TunerProcessError("the tuner process sent a malformed reply to modules()")
     ok = [n for n in names if isinstance(n, str) and all(p.isidentifier() for p in n.split("."))]
     head = {"sys_path": sys_path(), "memory_mb": process.iso.memory_mb, "modules": ok}
-    spare.post("warm", head)
-    spare.warmed_for = process.load
+    if _warm is not None:
+        _warm.kill()
+    _warm = TunerProcess(process.iso, dict(process.key[1]), process.key)
+    _warm.post("warm", head)
+    _warm.warmed_for = process.load
 
 
 def sys_path() -> list[str]:
