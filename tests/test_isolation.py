@@ -290,20 +290,25 @@ def test_declared_attributes_come_from_the_tuner_process() -> None:
         t.close()
 
 
-def test_spares_serve_the_next_job_and_a_warmed_one_only_its_tuner() -> None:
-    """The fresh spare serves the next job of any tuner; after two jobs in a row of one tuner a
-    second spare imports that tuner's modules and serves only that tuner's next job: the first
-    job of another tuner gets the fresh one, and the warmed one is ended."""
-    from ffgym.benchmarks.isolation import process as P
-
-    (spec,) = _jobs(["random-search"], budget=1)
+def _runner(tuner: str) -> tuple[TrialRunner, Any]:
+    """A one-run trial loop of ``tuner``'s first paper-suite job and its tuning context."""
+    (spec,) = _jobs([tuner], budget=1)
     seeds = harness.job_seeds(spec)
     cell = harness.make_cell(spec, plant_seed=seeds.plant)
     runner = TrialRunner(
         cell_for=lambda t: cell, task=spec.task, budget=1, objective=spec.objective,
         seeds=seeds, parametrization="vff-poly",
     )  # fmt: skip
-    ctx = runner.context()
+    return runner, runner.context()
+
+
+def test_spares_serve_the_next_job_and_a_warmed_one_only_its_tuner() -> None:
+    """The fresh spare serves the next job of any tuner; after two jobs in a row of one tuner a
+    second spare imports that tuner's modules and serves only that tuner's next job: the first
+    job of another tuner gets the fresh one, and the warmed one is ended."""
+    from ffgym.benchmarks.isolation import process as P
+
+    _, ctx = _runner("random-search")
     iso = Isolation(mode="on")
     P._end_spares()
     P._last = None
@@ -345,14 +350,7 @@ def test_the_harness_never_unpickles_what_a_tuner_sends() -> None:
 
 
 def test_the_views_arrive_equal_shared_and_read_only() -> None:
-    (spec,) = _jobs(["cma-es"], budget=1)
-    seeds = harness.job_seeds(spec)
-    cell = harness.make_cell(spec, plant_seed=seeds.plant)
-    runner = TrialRunner(
-        cell_for=lambda t: cell, task=spec.task, budget=1, objective=spec.objective,
-        seeds=seeds, parametrization="vff-poly",
-    )  # fmt: skip
-    ctx = runner.context()
+    runner, ctx = _runner("cma-es")
     assert ctx.parametrization is not None
     meas, score = runner.run(Trial(params=ctx.parametrization.default))
     send, recv = wire.Sender(), wire.Receiver()
