@@ -50,3 +50,9 @@ ffgym/PathTuning-v0:
 ffgym/PathTuningILC-v0:
   <<: *update_law
   robot: ffr14
+# the -v2 ids (the first paper's paths on their Table-4 profile; the same envs for an explicit
+# task list such as the train-set): the -v1 settings
+ffgym/PathTuning-v2:
+  <<: *universal
+ffgym/PathTuningILC-v2:
+  <<: *update_law
