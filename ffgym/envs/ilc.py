@@ -20,8 +20,8 @@ ERROR_CLIP_MRAD = 1000.0
 class PathTuningILCEnv(PathTuningEnv):
     """Learn an update law: ``n_trials`` executions of the same path per episode.
 
-    Ids ``ffgym/PathTuningILC-v1`` and ``ffgym/PathTuningILC-v0``. Same action, reward (per
-    trial; ``reward_source``: measured by default in v1, true in v0), info, arguments and noise
+    Ids ``ffgym/PathTuningILC-v2``, ``-v1`` and ``-v0``. Same action, reward (per
+    trial; ``reward_source``: measured by default in v1 and v2, true in v0), info, arguments and noise
     rules as :class:`~ffgym.envs.path_tuning.PathTuningEnv` (see there), plus ``n_trials`` (K,
     default 5) and ``n_profile`` (P, default 16 samples per joint of the error profile);
     ``info["trial"]`` counts the trials of the episode.

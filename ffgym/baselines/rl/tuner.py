@@ -2,12 +2,12 @@
 
 Two kinds of model, told apart by the env they were trained on (``meta.json``):
 
-* **universal** (``ffgym/PathTuning-v1``, or ``-v0`` for older models): the policy maps a task descriptor (what a user knows
+* **universal** (``ffgym/PathTuning-v1`` or ``-v2``, or ``-v0`` for older models): the policy maps a task descriptor (what a user knows
   before running: path kind, size, speed, peak joint speeds, interpolation cycle ...) to a
   feedforward. The tuner spends **no** plant runs on the job's task (``done()`` is True at
   once); ``feedforward(view)`` asks the policy for each evaluated task, held-out paths included
   (zero-shot transfer).
-* **update law** (``ffgym/PathTuningILC-v1`` / ``-v0``): the policy maps (descriptor, previous trial's
+* **update law** (``ffgym/PathTuningILC-v1`` / ``-v2`` / ``-v0``): the policy maps (descriptor, previous trial's
   errors, previous action) to the next action. On the job's task it runs up to K trials
   (``n_trials`` of training) through the harness, each counted, and keeps the best; on other
   tasks (held out, no trials allowed there) it gives its first-trial action. Its error features
