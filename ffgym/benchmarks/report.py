@@ -307,9 +307,10 @@ def write_report(
             "scenario's reference draw, metrics covered the whole run); regenerate them with "
             "`ffgym bench` before comparing them with new results.",
         ]
-    changed = sorted({t for j in jobs for t in j.changed_tasks})
+    per_job = [j.changed_tasks for j in jobs]  # each rebuilds its tasks: once per job
+    changed = sorted({t for names in per_job for t in names})
     if changed:
-        n = sum(bool(j.changed_tasks) for j in jobs)
+        n = sum(bool(names) for names in per_job)
         lines += [
             "",
             f"**{n} of these jobs ran on an earlier definition of their task** "

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ffgym.docfigures.common import Repo, fenced
-from ffgym.papers import FIRST_T3, FIRST_T4
+from ffgym.papers import FIRST_T4
 
 #: (task, feedforward) rows of the calibration table
 CALIBRATION_ROWS: tuple[tuple[str, str], ...] = (
@@ -277,14 +277,16 @@ def xgboost_profile_block(repo: Repo) -> str:
     """Per path profile of the first paper's two tasks: the line's Table 4 from the encoders
     (before / after), the circle's speed, and the band rows of both tasks (gains, starting
     points in band)."""
+    import dataclasses
+
     from ffgym.tasks import get_task
 
     p4 = FIRST_T4["linear"]
-    radius = get_task("circle").size / 2
+    circle = get_task("circle")
+    paper = {b["case"]: b["paper_ratio"] for b in repo.load("xgboost-ilc")["bands"]}
 
     def paper_gain(task: str) -> float:
-        t3 = FIRST_T3[task]
-        return float(np.sqrt(np.mean(np.square(t3["before"])) / np.mean(np.square(t3["after"]))))
+        return float(paper[f"first, {task}, RMS-over-joints RMSE ratio"])
 
     lines = [
         "| accel (m/s^2) / jerk (m/s^3) / lateral accel (m/s^2) | line mean before / after (mm) "
@@ -292,8 +294,8 @@ def xgboost_profile_block(repo: Repo) -> str:
         "| starting points in band: line, circle (of 6 each) |",
         "|---|---|---|---|---|---|---|",
         f"| paper (not given) | {p4['mean'][0]:.2f} / {p4['mean'][1]:.2f} "
-        f"| {p4['max'][0]:.2f} / {p4['max'][1]:.2f} | {paper_gain('linear'):.2f}x | 1.5 "
-        f"| {paper_gain('circle'):.2f}x | |",
+        f"| {p4['max'][0]:.2f} / {p4['max'][1]:.2f} | {paper_gain('linear'):.2f}x "
+        f"| {circle.speed:g} | {paper_gain('circle'):.2f}x | |",
     ]
     for name in XGBOOST_PROFILE:
         d = repo.load(name)
@@ -309,7 +311,9 @@ def xgboost_profile_block(repo: Repo) -> str:
 
         mean = [d[f"cart_mean_{k}_encoder_mm"]["linear"] for k in ("model", "tuned")]
         mx = [d[f"cart_max_{k}_encoder_mm"]["linear"] for k in ("model", "tuned")]
-        speed = min(1.5, float(np.sqrt(prof["lateral_accel"] * radius)))
+        # the circle's attained speed: what the path planner makes of the profile
+        motion = dataclasses.replace(circle, **prof).motion(0.001)
+        speed = float(motion.sd.max())
         shipped = " (the tasks)" if name == "xgboost-ilc" else ""
         lines.append(
             f"| {prof['accel']:g} / {prof['jerk']:g} / {prof['lateral_accel']:g}{shipped} "
