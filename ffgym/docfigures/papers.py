@@ -205,6 +205,7 @@ LANGE_FIR_FITS: tuple[tuple[str, str], ...] = (
     ("lange-fir-fit-ideal", "`kr6`, ideal plant"),
     ("lange-fir-fit-ideal-ffr14", "`ffr14`, ideal plant"),
     ("lange-fir-fit-default", "`kr6`, default plant"),
+    ("lange-fir-fit-vff-0.8", "`kr6`, default plant, `krc1` with 0.8 of the velocity feedforward"),
     (
         "lange-fir-fit-no-vff-36hz",
         "`kr6`, default plant, `krc1` without velocity feedforward (middle calibrated row below)",
@@ -217,6 +218,10 @@ LANGE_SERVO: tuple[str, ...] = (
     "lange",
     "lange-servo-integrator-0.05",
     "lange-servo-integrator-0.5",
+    "lange-servo-vff-0.9",
+    "lange-servo-vff-0.8",
+    "lange-servo-vff-0.7",
+    "lange-servo-vff-0.5",
     "lange-servo-no-vff",
     "lange-servo-no-vff-30hz",
     "lange-servo-no-vff-36hz",
@@ -233,11 +238,13 @@ def _servo_args(servo: dict[str, Any]) -> str:
 
 def lange_servo_block(repo: Repo) -> str:
     """Per ``--servo`` setting of the ``krc1`` controller: the standard controller against the
-    paper's (encoder view), the mean radial error on path 1's circle, and the three gains."""
+    paper's (encoder view; path 1's rms is the band table's starting point), the mean radial
+    error on path 1's circle, and the three gains."""
     lines = [
-        "| `--servo` | standard: path 1 max / paper | path 2 rms / paper | path 2 max / paper "
-        "| path 1 circle radius error (mm) | universal | adapted max-path | commands max-path |",
-        "|---|---|---|---|---|---|---|---|",
+        "| `--servo` | standard: path 1 max / paper | path 1 rms / paper | path 2 rms / paper "
+        "| path 2 max / paper | path 1 circle radius error (mm) | universal | adapted max-path "
+        "| commands max-path |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
     for name in LANGE_SERVO:
         d = repo.load(name)
@@ -251,6 +258,7 @@ def lange_servo_block(repo: Repo) -> str:
         lines.append(
             f"| {_servo_args(d.get('servo') or {})} "
             f"| {std['path1_max_encoder_mm'] / std['paper_path1_max_mm']:.2f} "
+            f"| {std['path1_rms_encoder_mm'] / std['paper_path1_rms_mm']:.2f} "
             f"| {std['path2_rms_encoder_mm'] / std['paper_path2_rms_mm']:.2f} "
             f"| {std['path2_max_encoder_mm'] / std['paper_path2_max_mm']:.2f} "
             f"| {std['path1_circle_radius_error_encoder_mm']:+.2f} "
