@@ -158,3 +158,20 @@ def test_reproduce_meets_paper_claims() -> None:
         after = np.asarray(r[f"joint_rmse_tuned_encoder_mrad_{task}"])
         assert np.all(after < before), task
         assert r[f"iterations_{task}"]["total"] <= 4
+
+
+def test_orientation_grid_measures_the_reproduce_starting_points() -> None:
+    """ffgym.benchmarks.experiments.orientation's run at the shipped orientation is the reproduce's
+    starting-point measurement (the committed xgboost-ilc.json), so its grid in
+    docs/xgboost_ilc.md is comparable with the band table; another orientation changes it."""
+    from pathlib import Path
+
+    from ffgym.benchmarks.experiments.orientation import SHIPPED, starting_points
+
+    d = json.loads((Path(__file__).parents[1] / "docs/results/xgboost-ilc.json").read_text())
+    rows = {b["case"]: b["ratio"] for b in d["bands"]}
+    ours = starting_points("linear", *SHIPPED)
+    want = [rows[f"first, linear, nominal-ff RMSE J{j} / paper"] for j in range(1, 7)]
+    assert np.allclose(ours, want, atol=1e-4)
+    other = starting_points("linear", 0.0, 0.0)
+    assert abs(other[3] - ours[3]) > 0.1  # J4 moves with the tilt

@@ -185,13 +185,15 @@ def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
     )
 
 
-def tool_rotation(tilt_deg: float) -> tuple[tuple[float, ...], ...]:
+def tool_rotation(tilt_deg: float, pitch_deg: float = 0.0) -> tuple[tuple[float, ...], ...]:
     """TCP orientation with the tool axis (flange x) pointing down, R_y(+90 deg), then tilted
-    by ``tilt_deg`` about the world x axis."""
+    by ``pitch_deg`` about the world y axis and by ``tilt_deg`` about the world x axis."""
     c, s = np.cos(np.radians(tilt_deg)), np.sin(np.radians(tilt_deg))
+    cp, sp = np.cos(np.radians(pitch_deg)), np.sin(np.radians(pitch_deg))
     down = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
     rx = np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-    return tuple(tuple(float(x) for x in row) for row in rx @ down)
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    return tuple(tuple(float(x) for x in row) for row in rx @ ry @ down)
 
 
 def shipped_robots() -> list[str]:

@@ -53,6 +53,7 @@ BLOCKS: dict[str, Block] = {
     "fidelity-iso9283": Block("docs/fidelity.md", iso.fidelity_iso_block),
     "xgboost-ilc-tables": Block("docs/xgboost_ilc.md", papers.xgboost_ilc_tables_block),
     "xgboost-profile": Block("docs/xgboost_ilc.md", papers.xgboost_profile_block),
+    "xgboost-orientation": Block("docs/xgboost_ilc.md", papers.xgboost_orientation_block),
     "pre-compensation-tables": Block("docs/precomp.md", papers.precomp_tables_block),
     "lange-tables": Block("docs/lange.md", papers.lange_tables_block),
     "lange-order": Block("docs/lange.md", papers.lange_order_block),

@@ -331,6 +331,76 @@ def xgboost_profile_block(repo: Repo) -> str:
     return "\n".join(lines)
 
 
+#: the "calibrate the starting points instead" runs of docs/xgboost_ilc.md (``ffgym reproduce
+#: xgboost-ilc --json --tool ... [--lateral-accel L]``; the settings are read from each file)
+XGBOOST_TOOL: tuple[str, ...] = (
+    "xgboost-ilc",
+    "xgboost-ilc-tool-best",
+    "xgboost-ilc-tool-best-circle-12",
+)
+
+
+def xgboost_orientation_block(repo: Repo) -> str:
+    """The first paper's starting points over the tool-orientation grid (per joint: the
+    shipped orientation, the smallest and largest over the grid, the grid's best), then the
+    band rows of the first paper with the best orientations, with and without a slower
+    circle."""
+    grid = repo.load("xgboost-ilc-orientations")
+    joints = " | ".join(f"J{j}" for j in range(1, 7))
+    lines = [
+        f"| path: nominal-ff RMSE / paper's (window 0.5-2) | {joints} | in the window |",
+        "|---|" + "---|" * 7,
+    ]
+    for path, d in grid["paths"].items():
+        b = d["best"]
+        rows = (
+            ("tasks' orientation (25, 0)", d["shipped"]["ratio"], d["shipped"]["in"]),
+            (f"smallest over {d['reachable']} orientations", d["min"], None),
+            (f"largest over {d['reachable']} orientations", d["max"], None),
+            (f"best: ({b['tilt']:g}, {b['pitch']:g})", b["ratio"], b["in"]),
+        )
+        for label, ratio, n_in in rows:
+            cells = " | ".join(f"{x:.2f}" for x in ratio)
+            lines.append(f"| {path}, {label} | {cells} | {'' if n_in is None else n_in} |")
+    lines += [
+        "",
+        "| `ffgym reproduce xgboost-ilc` | gain rows in band (of 8) | starting points in band "
+        "(of 12) | line gain | circle gain | torque residual reduction J4 / J5 (%) "
+        "| all three papers: gain rows (of 17), starting points (of 13) |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    # the other papers' rows as committed (their reproduce runs do not depend on these tasks)
+    others = [x for n in ("lange", "pre-compensation") for x in repo.load(n)["bands"]]
+    other_gains = sum(x["ok"] for x in others if "standard path rms" not in x["case"])
+    other_starts = sum(x["ok"] for x in others if "standard path rms" in x["case"])
+    n_gains = sum("standard path rms" not in x["case"] for x in others)
+    for name in XGBOOST_TOOL:
+        d = repo.load(name)
+        band = {x["case"]: x for x in d["bands"]}
+        args = " ".join(f"`--tool {t}={a:g},{b:g}`" for t, (a, b) in d.get("tool", {}).items())
+        lat = d["profile"]["circle"]["lateral_accel"]
+        if lat != repo.load("xgboost-ilc")["profile"]["circle"]["lateral_accel"]:
+            args += f" `--lateral-accel {lat:g}`"
+
+        def g(case: str, fmt: str = "{:.2f}x") -> str:
+            x = band[case]
+            return fmt.format(x["ratio"]) + ("" if x["ok"] else "*")
+
+        gains = [x for c, x in band.items() if "nominal-ff" not in c]
+        starts = [x for c, x in band.items() if "nominal-ff" in c]
+        lines.append(
+            f"| {args or '(the tasks)'} | {sum(x['ok'] for x in gains)} "
+            f"| {sum(x['ok'] for x in starts)} "
+            f"| {g('first, linear, RMS-over-joints RMSE ratio')} "
+            f"| {g('first, circle, RMS-over-joints RMSE ratio')} "
+            f"| {g('first, torque residual reduction J4 (%)', '{:.1f}')} / "
+            f"{g('first, torque residual reduction J5 (%)', '{:.1f}')} "
+            f"| {sum(x['ok'] for x in gains) + other_gains} of {len(gains) + n_gains}, "
+            f"{sum(x['ok'] for x in starts) + other_starts} of {len(starts) + len(others) - n_gains} |"
+        )
+    return "\n".join(lines)
+
+
 def lange_fir_fit_block(repo: Repo) -> str:
     """Path 1's maximal path error (encoders) of each in-sample FIR fit, with its gain over the
     standard controller (``ffgym reproduce lange --fir-fit --json``)."""

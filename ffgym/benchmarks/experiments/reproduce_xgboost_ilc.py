@@ -14,6 +14,7 @@ preprint, Preprints.org 202511.2049, 26 November 2025 (authors not verified; see
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import json
 import time
@@ -37,6 +38,7 @@ from ffgym.cliutil import (
     progress,
     require,
 )
+from ffgym.config import tool_rotation
 from ffgym.errors import FFGymError
 from ffgym.feedforward import nominal_torque
 from ffgym.metrics import all_metrics, torque_residual_rmse
@@ -108,20 +110,30 @@ def reproduce(
     on_task: Callable[[], object] | None = None,
     plant_seed: int | None = None,
     profile: Mapping[str, float] | None = None,
+    tool: Mapping[str, tuple[float, float]] | None = None,
 ) -> dict[str, Any]:
     """Tables 2-4 on both tasks; ``robot`` None: the tasks' own robot (``Task.robot``,
     ``ffr14``); ``on_task`` is called after each task (progress); ``profile``: ``accel``
     (m/s^2), ``jerk`` (m/s^3) and/or ``lateral_accel`` (m/s^2, the circle's speed) set on both
     paths (``--accel``/``--jerk``/``--lateral-accel``, a sensitivity study; None: the tasks as
-    defined)."""
+    defined); ``tool``: per path, the tool orientation (tilt about world x, pitch about world
+    y, degrees, :func:`~ffgym.config.tool_rotation`; ``--tool``, a sensitivity study; a path
+    not named keeps its robot's)."""
     robot = robot or get_task(TASKS[0]).robot
     prof = dict(profile or {})
+    tools = dict(tool or {})
+    unknown = set(tools) - set(TASKS)
+    if unknown:
+        raise FFGymError(
+            f"--tool: unknown path(s) {', '.join(sorted(unknown))}; known: linear, circle"
+        )
     tasks = {
         t: dataclasses.replace(
             k,
             accel=prof.get("accel", k.accel),
             jerk=prof.get("jerk", k.jerk),
             lateral_accel=prof.get("lateral_accel", k.lateral_accel),
+            rotation=tool_rotation(*tools[t]) if t in tools else k.rotation,
         )
         for t, k in ((t, get_task(t)) for t in TASKS)
     }
@@ -132,6 +144,7 @@ def reproduce(
             t: {"accel": k.accel, "jerk": k.jerk, "lateral_accel": k.lateral_accel}
             for t, k in tasks.items()
         },
+        **({"tool": {t: list(v) for t, v in tools.items()}} if tools else {}),
         "cart_mean_before_mm": {},
         "cart_mean_after_mm": {},
         "cart_max_before_mm": {},
@@ -323,6 +336,22 @@ def format_tables(r: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _tool_arg(text: str) -> tuple[str, tuple[float, float]]:
+    """argparse ``type=`` for ``--tool PATH=TILT,PITCH`` (degrees, each within +-90)."""
+    path, eq, angles = text.partition("=")
+    try:
+        tilt, pitch = (float(a) for a in angles.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"expected PATH=TILT,PITCH in degrees, got {text!r}"
+        ) from None
+    if not eq or path not in TASKS:
+        raise argparse.ArgumentTypeError(f"PATH must be linear or circle, got {path!r}")
+    if not all(np.isfinite(a) and abs(a) <= 90 for a in (tilt, pitch)):
+        raise argparse.ArgumentTypeError(f"angles must be within +-90 deg, got {angles}")
+    return path, (tilt, pitch)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     ap = Parser(prog="ffgym reproduce xgboost-ilc", description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print the results as JSON")
@@ -370,6 +399,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="curves are slowed to this lateral acceleration, m/s^2 (the circle's speed; "
         "default: the tasks' own, 25)",
     )
+    ap.add_argument(
+        "--tool",
+        type=_tool_arg,
+        action="append",
+        default=[],
+        metavar="PATH=TILT,PITCH",
+        help="the tool orientation of one path (linear or circle): tilted TILT deg about world "
+        "x and PITCH deg about world y from pointing down (repeatable; a sensitivity study; "
+        "default: the robot's, 25,0)",
+    )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
     require("ml", "ffgym reproduce xgboost-ilc")
@@ -392,6 +431,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 )
                 if v is not None
             },
+            tool=dict(args.tool),
         )
     print(json.dumps(r, indent=1) if args.json else format_tables(r))
     return 0
