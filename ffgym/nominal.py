@@ -92,6 +92,10 @@ class NominalModel:
         self.gear_damping = None if params.gears is None else np.asarray(params.gears.damping)
         self.lower = np.asarray(self.model.lowerPositionLimit)
         self.upper = np.asarray(self.model.upperPositionLimit)
+        # one-coordinate revolute joints (RX/RY/RZ and arbitrary-axis ones): turns are equivalent
+        self._revolute = [
+            j.shortname().startswith("JointModelR") and j.nq == 1 for j in self.model.joints[1:]
+        ]
 
     @classmethod
     def for_scenario(
@@ -159,6 +163,7 @@ class NominalModel:
         point (N, 3, 3). Raises :class:`TaskError` naming the bad point."""
         rots = np.broadcast_to(np.asarray(rot, float), (len(positions), 3, 3))
         q_prev, err0 = self.ik(positions[0], rots[0], q0, tol=1e-12, max_iter=200)
+        q_prev = self._turns_into_limits(q_prev, np.asarray(q0, float))
         qs = np.empty((len(positions), self.n))
         for k, p in enumerate(positions):
             q, err = self.ik(p, rots[k], q_prev)
@@ -178,6 +183,20 @@ class NominalModel:
             qs[k] = q
             q_prev = q
         return qs
+
+    def _turns_into_limits(self, q: np.ndarray, q0: np.ndarray) -> np.ndarray:
+        """A revolute joint that Newton's iteration left outside its limits is moved by whole
+        turns to the equivalent angle nearest ``q0``, when that one is within them (far from
+        the start pose the iteration can wind a wrist joint by several turns); the TCP pose
+        is unchanged and a solution within the limits is kept as it is."""
+        out = q.copy()
+        for j in range(self.n):
+            if not self._revolute[j] or self.lower[j] <= q[j] <= self.upper[j]:
+                continue
+            turned = q0[j] + (q[j] - q0[j] + np.pi) % (2 * np.pi) - np.pi
+            if self.lower[j] <= turned <= self.upper[j]:
+                out[j] = turned
+        return out
 
     def min_singular_value(self, q: np.ndarray) -> float:
         """Smallest singular value of the TCP Jacobian (linear rows in m, angular rows in rad:

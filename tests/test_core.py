@@ -149,6 +149,29 @@ def test_unreachable_path_names_the_point() -> None:
         _ = RobotCell.make(task).reference
 
 
+def test_ik_takes_a_wound_wrist_joint_back_by_whole_turns() -> None:
+    """Far from the home pose, Newton's iteration on the first path point can wind a wrist
+    joint by several turns (the line with its tool tilted 25 deg and pitched -45 deg: joint 4
+    beyond its limits, which refused the task). The same TCP pose a whole number of turns
+    nearer home is within the limits: the path is reachable and starts there."""
+    from ffgym.config import tool_rotation
+    from ffgym.tasks import get_task
+
+    task = dataclasses.replace(get_task("linear"), rotation=tool_rotation(25.0, -45.0))
+    nom = RobotCell.make(task, "ideal").nominal
+    pts = task.path.sample(np.linspace(0.0, 0.1, 101))[0]
+    rot = np.asarray(task.rotation, float)
+    home = np.asarray(nom.robot.home, float)
+    wound, _ = nom.ik(pts[0], rot, home, tol=1e-12, max_iter=200)
+    assert np.any((wound < nom.lower) | (wound > nom.upper))  # what the iteration gives
+    q = nom.ik_path(pts, rot, home)
+    assert np.all((q >= nom.lower) & (q <= nom.upper))
+    assert np.abs(q[0] - home).max() <= np.pi
+    turns = (q[0] - wound) / (2 * np.pi)
+    assert np.allclose(turns, np.round(turns), atol=1e-9)  # whole turns: the same TCP pose
+    assert np.allclose(nom.fk_positions(q[:1])[0], pts[0], atol=1e-9)
+
+
 def test_rates_must_divide() -> None:
     with pytest.raises(ConfigError, match="rates do not divide"):
         ControllerConfig(ipo_dt=0.0045)
