@@ -59,6 +59,8 @@ BAD_INPUT: list[tuple[str, tuple[str, ...], str]] = [
     ("", ("reproduce", "lange", "--servo", "integral_corner_ratio=1,2"), "takes one number"),
     ("", ("reproduce", "lange", "--servo", "position_vff_gain=1.5"), "within [0, 1], got 1.5"),
     ("", ("reproduce", "lange", "--servo", "position_vff_gain=x"), "expected a number, got 'x'"),
+    ("", ("reproduce", "lange", "--speed-scale", "0"), "expected a finite number > 0, got 0"),
+    ("", ("reproduce", "lange", "--fir-fit", "--speed-scale", "0.5"), "not available with"),
     ("", ("reproduce", "xgboost-ilc", "--accel", "0"), "expected a finite number > 0, got 0"),
     ("", ("reproduce", "xgboost-ilc", "--lateral-accel", "-5"), "expected a finite number > 0"),
     ("", ("reproduce", "xgboost-ilc", "--tool", "arc=0,0"), "PATH must be linear or circle"),

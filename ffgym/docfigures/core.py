@@ -60,6 +60,7 @@ BLOCKS: dict[str, Block] = {
     "lange-smoothing": Block("docs/lange.md", papers.lange_smoothing_block),
     "lange-fir-fit": Block("docs/lange.md", papers.lange_fir_fit_block),
     "lange-servo": Block("docs/lange.md", papers.lange_servo_block),
+    "lange-speed": Block("docs/lange.md", papers.lange_speed_block),
 }
 
 _PATTERN = (

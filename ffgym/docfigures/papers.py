@@ -236,17 +236,46 @@ def _servo_args(servo: dict[str, Any]) -> str:
     return " ".join(f"`{k}={value(v)}`" for k, v in servo.items()) or "(as shipped)"
 
 
+#: the path-speed study of docs/lange.md (``ffgym reproduce lange --json --servo ...
+#: --speed-scale F``): the files of docs/results, ``lange`` = as shipped
+LANGE_SPEED: tuple[str, ...] = (
+    "lange",
+    "lange-servo-speed-0.5",
+    "lange-servo-no-vff",
+    "lange-servo-no-vff-speed-0.6",
+    "lange-servo-no-vff-speed-0.5",
+    "lange-servo-no-vff-speed-0.45",
+    "lange-servo-no-vff-speed-0.4",
+    "lange-servo-no-vff-speed-0.37",
+    "lange-servo-no-vff-speed-0.37-draw1",
+    "lange-servo-no-vff-speed-0.37-draw2",
+    "lange-servo-no-vff-speed-0.37-draw3",
+    "lange-servo-no-vff-speed-0.35",
+)
+
+
 def lange_servo_block(repo: Repo) -> str:
     """Per ``--servo`` setting of the ``krc1`` controller: the standard controller against the
     paper's (encoder view; path 1's rms is the band table's starting point), the mean radial
     error on path 1's circle, and the three gains."""
+    return _lange_servo_table(repo, LANGE_SERVO)
+
+
+def lange_speed_block(repo: Repo) -> str:
+    """The servo table's columns per path speed (``--speed-scale``), with and without the
+    drive's velocity feedforward."""
+    return _lange_servo_table(repo, LANGE_SPEED)
+
+
+def _lange_servo_table(repo: Repo, names: Sequence[str]) -> str:
     lines = [
-        "| `--servo` | standard: path 1 max / paper | path 1 rms / paper | path 2 rms / paper "
+        "| `ffgym reproduce lange` options | standard: path 1 max / paper | path 1 rms / paper "
+        "| path 2 rms / paper "
         "| path 2 max / paper | path 1 circle radius error (mm) | universal | adapted max-path "
         "| commands max-path |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
-    for name in LANGE_SERVO:
+    for name in names:
         d = repo.load(name)
         std = d["rows"][0]
         gain = {b["case"].rsplit(", ", 1)[-1]: b for b in d["bands"]}
@@ -255,8 +284,14 @@ def lange_servo_block(repo: Repo) -> str:
             b = gain[key]
             return f"{b['ratio']:.2f}x" + ("" if b["ok"] else "*")
 
+        scale = d.get("speed_scale")
+        label = _servo_args(d.get("servo") or {})
+        if scale is not None:  # the paths' motion faster or slower in time (--speed-scale)
+            label = ("" if label == "(as shipped)" else label + " ") + f"`--speed-scale {scale:g}`"
+        if d.get("plant_seed") is not None:  # another draw of the plant family
+            label += f" `--plant-seed {d['plant_seed']}`"
         lines.append(
-            f"| {_servo_args(d.get('servo') or {})} "
+            f"| {label} "
             f"| {std['path1_max_encoder_mm'] / std['paper_path1_max_mm']:.2f} "
             f"| {std['path1_rms_encoder_mm'] / std['paper_path1_rms_mm']:.2f} "
             f"| {std['path2_rms_encoder_mm'] / std['paper_path2_rms_mm']:.2f} "

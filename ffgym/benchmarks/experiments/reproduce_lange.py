@@ -16,6 +16,7 @@ deviations of industrial robots", European Control Conference (ECC), 1999.
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import sys
 import time
@@ -45,7 +46,7 @@ from ffgym.errors import FFGymError
 from ffgym.metrics import path_max_mm, path_rms_mm
 from ffgym.papers import SECOND_T1
 from ffgym.record import FeedforwardSignals, MeasuredRun, RunRecord
-from ffgym.tasks import get_task
+from ffgym.tasks import Task, get_task
 from ffgym.tasks.geometry import Arc
 from ffgym.trials import Refusal, Seeds, TrialRunner, evaluate, measured_run
 from ffgym.tuning import TaskView, Tuner
@@ -69,10 +70,12 @@ class _Campaign:
         robot: str | None = None,  # None: each task's own robot
         plant_seed: int | None = None,
         servo: Mapping[str, Any] | None = None,  # ControllerConfig fields (sensitivity runs)
+        speed_scale: float = 1.0,  # both paths' motion this much faster in time (sensitivity)
     ) -> None:
         self.scenario, self.seed, self.budget, self.robot = scenario, seed, budget, robot
         self.plant_seed = plant_seed
         self.servo: dict[str, Any] = dict(servo or {})
+        self.speed_scale = speed_scale
         self.seeds = Seeds(seed)
         self.cells: dict[str, RobotCell] = {}
         self.runs = 0
@@ -81,7 +84,11 @@ class _Campaign:
     def cell(self, task: str) -> RobotCell:
         if task not in self.cells:
             self.cells[task] = RobotCell.make(
-                task, self.scenario, robot=self.robot, plant_seed=self.plant_seed, **self.servo
+                time_scaled(get_task(task), self.speed_scale),
+                self.scenario,
+                robot=self.robot,
+                plant_seed=self.plant_seed,
+                **self.servo,
             )
         return self.cells[task]
 
@@ -108,6 +115,22 @@ class _Campaign:
         if isinstance(rec, Refusal):
             raise FFGymError(f"the controller refused the feedforward on {task}: {rec.reason}")
         return rec
+
+
+def time_scaled(task: Task, f: float) -> Task:
+    """``task`` with its motion ``f`` times as fast in time, the same path: speed x f,
+    acceleration and lateral acceleration x f^2, jerk x f^3 (the paper says "full speed
+    according to the path planning algorithm of the KRC1" and gives no speed: a sensitivity
+    study of our reconstruction, ``--speed-scale``)."""
+    if f == 1.0:
+        return task
+    return dataclasses.replace(
+        task,
+        speed=task.speed * f,
+        accel=task.accel * f**2,
+        jerk=task.jerk * f**3,
+        lateral_accel=task.lateral_accel * f**2,
+    )
 
 
 #: rows of Table 1: standard, universal, adapted and learned commands per variant
@@ -147,14 +170,16 @@ def reproduce(
     on_row: Callable[[], object] | None = None,
     plant_seed: int | None = None,
     servo: Mapping[str, Any] | None = None,
+    speed_scale: float = 1.0,
 ) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
     """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots).
     ``learning``: the tuners' learning parameters (None: :class:`LangeConfig`'s defaults);
     ``robot`` None: the paths' own robot (:func:`paper_robot`); ``on_row`` is called after each
     of the :data:`ROWS` rows (progress); ``servo``: controller fields set on both paths'
-    controller (``--servo``, a sensitivity study; None: the paths' controller as shipped)."""
+    controller (``--servo``, a sensitivity study; None: the paths' controller as shipped);
+    ``speed_scale``: both paths' motion that much faster in time (:func:`time_scaled`)."""
     cfg = learning or LangeConfig()
-    h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed, servo)
+    h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed, servo, speed_scale)
     rows: list[dict[str, Any]] = []
     recs: dict[str, RunRecord] = {}
 
@@ -449,8 +474,18 @@ def main(argv: Sequence[str] | None = None) -> int:
         f"{', '.join(SERVO_FIELDS)}; per-joint fields take one number or one per joint "
         "(e.g. integral_corner_ratio=0.05, kp=18,18,18,21,21,21); repeatable",
     )
+    ap.add_argument(
+        "--speed-scale",
+        type=positive_float,
+        default=1.0,
+        metavar="F",
+        help="run both paths F times as fast in time (speed x F, accelerations x F^2, jerk x "
+        "F^3; the paper gives no speed: a sensitivity study; default 1, not with --fir-fit)",
+    )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
+    if args.fir_fit and args.speed_scale != 1.0:
+        ap.error("--speed-scale is not available with --fir-fit")
     robot = args.robot or paper_robot()
     learning = LangeConfig(
         stage_runs=args.stage_runs, smooth_factor=args.smooth_factor, couplings=args.couplings
@@ -470,6 +505,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             on_row=bar.update,
             plant_seed=args.plant_seed,
             servo=servo,
+            speed_scale=args.speed_scale,
         )
     wall = time.perf_counter() - t0
     if args.json:
@@ -477,6 +513,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "robot": robot,
             "plant_seed": args.plant_seed,
             "servo": servo,
+            **({"speed_scale": args.speed_scale} if args.speed_scale != 1.0 else {}),
             "rows": rows,
             "runs_used": runs,
             "wall_s": round(wall, 1),
