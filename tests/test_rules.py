@@ -677,7 +677,8 @@ def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
     )
     assert job.changed_tasks == ["linear"]
     text = write_report([job], tmp_path / "b").read_text()
-    assert "**1 of these jobs ran on an earlier definition of their task** (`linear`" in text
+    assert "**1 of these jobs ran on an earlier definition of their task or controller** " in text
+    assert "(`linear`" in text
     # ... and a resume reruns it instead of skipping it
     assert results.finished_ids(tmp_path / "out") == set()
     # prose is not the definition
@@ -685,6 +686,38 @@ def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
         catalogue.TASKS, "circle", dataclasses.replace(get_task("circle"), description="new")
     )
     assert job.changed_tasks == ["linear"]
+
+
+def test_a_job_records_its_controllers_and_a_changed_controller_is_marked(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The job file holds the digest of the named controller each task runs on; once that
+    controller's definition changes (its servo, not the task), the record, the report and a
+    resume say so."""
+    from ffgym.benchmarks.jobresult import JobResult
+    from ffgym.benchmarks.report import write_report
+    from ffgym.config import controller as ctl
+    from ffgym.config import get_controller
+
+    spec = JobSpec("rules", "linear", "standard", 0, 1, "rmse")
+    out = harness.run_job(spec)
+    assert out["controllers_sha256"] == {"siasun": get_controller("siasun").digest()}
+    job = JobResult.from_json(out)
+    assert job.changed_definitions == []
+    assert JobResult.from_json(job.to_json()) == job  # the field survives a round trip
+    results.write_job(tmp_path / "out", out)
+    assert results.finished_ids(tmp_path / "out") == {job.job_id}
+    slower = get_controller("siasun").replace(velocity_bandwidth_hz=(9.0,) * 6)
+    monkeypatch.setitem(ctl.CONTROLLERS, "siasun", slower)
+    assert job.changed_tasks == [] and job.changed_controllers == ["siasun"]
+    assert job.changed_definitions == ["controller siasun"]
+    text = write_report([job], tmp_path / "b").read_text()
+    assert "(`controller siasun`: the digest in the job file is not today's" in text
+    assert results.finished_ids(tmp_path / "out") == set()
+    # a file from before the controller digests: nothing can be said
+    old = job.to_json()
+    old.pop("controllers_sha256")
+    assert JobResult.from_json(old).changed_controllers == []
 
 
 # --------------------------------------------------------------------------- the laser tracker

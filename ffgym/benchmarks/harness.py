@@ -41,7 +41,13 @@ from ffgym.benchmarks.jobs import (
     resolve_parametrization,
     validate,
 )
-from ffgym.benchmarks.suites import SUMMARY_METRICS, Condition, JobSpec, task_digests
+from ffgym.benchmarks.suites import (
+    SUMMARY_METRICS,
+    Condition,
+    JobSpec,
+    controller_digests,
+    task_digests,
+)
 from ffgym.cell import RobotCell
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import objective
@@ -177,6 +183,7 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
             "salt": spec.salt_id(),
         }
         out["tasks_sha256"] = task_digests(spec)
+        out["controllers_sha256"] = controller_digests(spec)
         pname = resolve_parametrization(spec, tuner, cell.interface)
         needs = type(tuner).needs_parametrization
         out["parametrization"] = pname if needs else None

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, changed_tasks
+from ffgym.benchmarks.suites import DEFAULT_ROBOT, changed_controllers, changed_tasks
 from ffgym.errors import ResultsError
 
 JOB_SCHEMA = "ffgym.bench.job/2"
@@ -374,6 +374,8 @@ class JobResult:
     traceback: str | None = None  # of a failed job, beside the one-line ``error``
     # Task.digest() of each task the job ran on, by name; None: a file from before the digests
     tasks_sha256: Mapping[str, str] | None = None
+    # ControllerConfig.digest() of each task's named controller; None: a file from before them
+    controllers_sha256: Mapping[str, str] | None = None
 
     @property
     def job_id(self) -> str:
@@ -396,6 +398,21 @@ class JobResult:
             return []
         return changed_tasks(self.tasks_sha256, self.job.task_defs or {}, self.job.suite)
 
+    @property
+    def changed_controllers(self) -> list[str]:
+        """The named controllers this job's tasks ran on whose definition has changed since
+        (or is gone). Empty for a file without their digests."""
+        if self.controllers_sha256 is None:
+            return []
+        return changed_controllers(self.controllers_sha256)
+
+    @property
+    def changed_definitions(self) -> list[str]:
+        """:attr:`changed_tasks` and :attr:`changed_controllers` (as ``controller NAME``): a
+        job with any is not comparable with a rerun (the report marks it, a resume reruns
+        it)."""
+        return self.changed_tasks + [f"controller {c}" for c in self.changed_controllers]
+
     def evaluation(self, condition: str) -> Evaluation | None:
         return next((e for e in self.evals if e.condition == condition), None)
 
@@ -412,7 +429,7 @@ class JobResult:
             d,
             what,
             _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            ("train_runs", "traceback", "tasks_sha256"),
+            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256"),
         )
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
@@ -438,6 +455,7 @@ class JobResult:
             train_runs=d.get("train_runs"),
             traceback=d.get("traceback"),
             tasks_sha256=_digests(d.get("tasks_sha256"), what),
+            controllers_sha256=_digests(d.get("controllers_sha256"), what, "controllers_sha256"),
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -458,6 +476,8 @@ class JobResult:
         d["best_params"] = None if self.best_params is None else list(self.best_params)
         if self.tasks_sha256 is not None:  # the harness adds it once the plant is drawn
             d["tasks_sha256"] = dict(self.tasks_sha256)
+        if self.controllers_sha256 is not None:
+            d["controllers_sha256"] = dict(self.controllers_sha256)
         d["n_runs"] = self.n_runs
         if not self.is_legacy:
             d["n_refused"] = self.n_refused
@@ -479,13 +499,14 @@ class JobResult:
         return r
 
 
-def _digests(d: Any, what: str) -> dict[str, str] | None:
+def _digests(d: Any, what: str, key: str = "tasks_sha256") -> dict[str, str] | None:
     if d is None:
         return None
     if not isinstance(d, Mapping) or not all(
         isinstance(k, str) and isinstance(v, str) for k, v in d.items()
     ):
-        raise ResultsError(f"{what}: tasks_sha256 is not an object of task name -> digest")
+        kind = "task" if key == "tasks_sha256" else "controller"
+        raise ResultsError(f"{what}: {key} is not an object of {kind} name -> digest")
     return dict(d)
 
 

@@ -307,14 +307,14 @@ def write_report(
             "scenario's reference draw, metrics covered the whole run); regenerate them with "
             "`ffgym bench` before comparing them with new results.",
         ]
-    per_job = [j.changed_tasks for j in jobs]  # each rebuilds its tasks: once per job
+    per_job = [j.changed_definitions for j in jobs]  # each rebuilds its tasks: once per job
     changed = sorted({t for names in per_job for t in names})
     if changed:
         n = sum(bool(names) for names in per_job)
         lines += [
             "",
-            f"**{n} of these jobs ran on an earlier definition of their task** "
-            f"({', '.join(f'`{t}`' for t in changed)}: the task digest in the job file is not "
+            f"**{n} of these jobs ran on an earlier definition of their task or controller** "
+            f"({', '.join(f'`{t}`' for t in changed)}: the digest in the job file is not "
             "today's definition); rerun them before comparing them with new results.",
         ]
     made = {n for names in plots.values() for n in names}

@@ -160,14 +160,14 @@ def load_job(path: Path) -> dict[str, Any]:
 
 def finished_ids(out: Path) -> set[str]:
     """Job ids with a file in ``out/jobs`` (each is parsed: a corrupt file is an error). Jobs
-    of a legacy schema, and jobs that ran on an earlier definition of one of their tasks
-    (:attr:`JobResult.changed_tasks`), are not finished: a resume reruns (and overwrites)
-    them."""
+    of a legacy schema, and jobs that ran on an earlier definition of one of their tasks or
+    of their controllers (:attr:`JobResult.changed_definitions`), are not finished: a resume
+    reruns (and overwrites) them."""
     folder = Path(out) / "jobs"
     if not folder.is_dir():
         return set()
     jobs = [JobResult.load(p) for p in sorted(folder.glob("[!.]*.json"))]
-    return {j.job_id for j in jobs if not j.is_legacy and not j.changed_tasks}
+    return {j.job_id for j in jobs if not j.is_legacy and not j.changed_definitions}
 
 
 def load_results(dirs: Iterable[Path]) -> list[JobResult]:

@@ -27,6 +27,7 @@ from typing import Any
 
 from ffgym.baselines.registry import is_path
 from ffgym.benchmarks.isolation import Isolation, isolated_class
+from ffgym.config import get_controller
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.seeds import PUBLIC_SALT, salt_id
 from ffgym.tasks import Task, build_task, get_task
@@ -361,6 +362,28 @@ def task_digests(spec: JobSpec) -> dict[str, str]:
     held-out, trial tasks), by name: what its job file records."""
     names = dict.fromkeys([spec.task, *(c.task for c in spec.heldout), *spec.trial_tasks])
     return {n: job_task(spec, n).digest() for n in names}
+
+
+def controller_digests(spec: JobSpec) -> dict[str, str]:
+    """:meth:`ControllerConfig.digest <ffgym.config.ControllerConfig.digest>` of the named
+    controller of every task a job runs on, by controller name: what its job file records."""
+    names = task_digests(spec)
+    ctls = dict.fromkeys(job_task(spec, n).controller for n in names)
+    return {c: get_controller(c).digest() for c in ctls}
+
+
+def changed_controllers(recorded: Mapping[str, str]) -> list[str]:
+    """The controllers of ``recorded`` (a job file's ``controllers_sha256``) whose definition
+    today is not the one the job ran on, or is gone."""
+    out = []
+    for name, digest in recorded.items():
+        try:
+            now = get_controller(name).digest()
+        except FFGymError:
+            now = None
+        if now != digest:
+            out.append(name)
+    return out
 
 
 def changed_tasks(

@@ -89,6 +89,15 @@ class ControllerConfig:
     def ipo_every(self) -> int:
         return self.ratio("ipo_dt", "servo_dt")
 
+    def digest(self) -> str:
+        """SHA-256 of every field: a job file records it beside its tasks' digests, so a
+        result stays tied to the servo it ran on when a named controller changes."""
+        import hashlib
+        import json
+
+        text = json.dumps(dataclasses.asdict(self), sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()
+
     def replace(self, **changes: Any) -> ControllerConfig:
         unknown = set(changes) - {f.name for f in dataclasses.fields(self)}
         if unknown:
