@@ -7,7 +7,7 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ffgym.docfigures import flex, iso, leaderboard, papers, perf, robots
+from ffgym.docfigures import flex, iso, lange, leaderboard, papers, perf, robots
 from ffgym.docfigures.common import Repo, find_repo
 
 #: the first line of the package docstring (the help text)
@@ -55,12 +55,12 @@ BLOCKS: dict[str, Block] = {
     "xgboost-profile": Block("docs/xgboost_ilc.md", papers.xgboost_profile_block),
     "xgboost-orientation": Block("docs/xgboost_ilc.md", papers.xgboost_orientation_block),
     "pre-compensation-tables": Block("docs/precomp.md", papers.precomp_tables_block),
-    "lange-tables": Block("docs/lange.md", papers.lange_tables_block),
-    "lange-order": Block("docs/lange.md", papers.lange_order_block),
-    "lange-smoothing": Block("docs/lange.md", papers.lange_smoothing_block),
-    "lange-fir-fit": Block("docs/lange.md", papers.lange_fir_fit_block),
-    "lange-servo": Block("docs/lange.md", papers.lange_servo_block),
-    "lange-speed": Block("docs/lange.md", papers.lange_speed_block),
+    "lange-tables": Block("docs/lange.md", lange.lange_tables_block),
+    "lange-order": Block("docs/lange.md", lange.lange_order_block),
+    "lange-smoothing": Block("docs/lange.md", lange.lange_smoothing_block),
+    "lange-fir-fit": Block("docs/lange.md", lange.lange_fir_fit_block),
+    "lange-servo": Block("docs/lange.md", lange.lange_servo_block),
+    "lange-speed": Block("docs/lange.md", lange.lange_speed_block),
 }
 
 _PATTERN = (
