@@ -190,6 +190,8 @@ class NominalModel:
         the start pose the iteration can wind a wrist joint by several turns); the TCP pose
         is unchanged and a solution within the limits is kept as it is."""
         out = q.copy()
+        if len(self._revolute) != self.n:  # a joint with several coordinates: leave q as it is
+            return out
         for j in range(self.n):
             if not self._revolute[j] or self.lower[j] <= q[j] <= self.upper[j]:
                 continue

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -357,33 +357,42 @@ def job_task(spec: JobSpec, name: str) -> Task:
     return build_task(name, d, spec.suite)
 
 
-def task_digests(spec: JobSpec) -> dict[str, str]:
-    """:meth:`Task.digest <ffgym.tasks.Task.digest>` of every task a job runs on (training,
-    held-out, trial tasks), by name: what its job file records."""
+def _job_tasks(spec: JobSpec) -> dict[str, Task]:
+    """Every task a job runs on (training, held-out, trial tasks), by the name it uses."""
     names = dict.fromkeys([spec.task, *(c.task for c in spec.heldout), *spec.trial_tasks])
-    return {n: job_task(spec, n).digest() for n in names}
+    return {n: job_task(spec, n) for n in names}
+
+
+def task_digests(spec: JobSpec) -> dict[str, str]:
+    """:meth:`Task.digest <ffgym.tasks.Task.digest>` of every task a job runs on, by name:
+    what its job file records."""
+    return {n: t.digest() for n, t in _job_tasks(spec).items()}
 
 
 def controller_digests(spec: JobSpec) -> dict[str, str]:
     """:meth:`ControllerConfig.digest <ffgym.config.ControllerConfig.digest>` of the named
     controller of every task a job runs on, by controller name: what its job file records."""
-    names = task_digests(spec)
-    ctls = dict.fromkeys(job_task(spec, n).controller for n in names)
-    return {c: get_controller(c).digest() for c in ctls}
+    names = dict.fromkeys(t.controller for t in _job_tasks(spec).values())
+    return {c: get_controller(c).digest() for c in names}
 
 
-def changed_controllers(recorded: Mapping[str, str]) -> list[str]:
-    """The controllers of ``recorded`` (a job file's ``controllers_sha256``) whose definition
-    today is not the one the job ran on, or is gone."""
+def _changed(recorded: Mapping[str, str], today: Callable[[str], str]) -> list[str]:
+    """The names of ``recorded`` whose digest ``today`` is another, or that are gone."""
     out = []
     for name, digest in recorded.items():
         try:
-            now = get_controller(name).digest()
+            now: str | None = today(name)
         except FFGymError:
             now = None
         if now != digest:
             out.append(name)
     return out
+
+
+def changed_controllers(recorded: Mapping[str, str]) -> list[str]:
+    """The controllers of ``recorded`` (a job file's ``controllers_sha256``) whose definition
+    today is not the one the job ran on, or is gone."""
+    return _changed(recorded, lambda name: get_controller(name).digest())
 
 
 def changed_tasks(
@@ -391,16 +400,12 @@ def changed_tasks(
 ) -> list[str]:
     """The tasks of ``recorded`` (a job file's ``tasks_sha256``) whose definition today (the
     job's own ``task_defs``, else the named task) is not the one the job ran on, or is gone."""
-    out = []
-    for name, digest in recorded.items():
+
+    def today(name: str) -> str:
         d = task_defs.get(name)
-        try:
-            now = (get_task(name) if d is None else build_task(name, d, suite)).digest()
-        except FFGymError:
-            now = None
-        if now != digest:
-            out.append(name)
-    return out
+        return (get_task(name) if d is None else build_task(name, d, suite)).digest()
+
+    return _changed(recorded, today)
 
 
 def expand(
