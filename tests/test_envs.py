@@ -315,6 +315,6 @@ def test_ppo_smoke_64_steps_docs_example() -> None:
 def test_measure_env_overhead_keys() -> None:
     from ffgym.envs.perf import measure_env_overhead
 
-    r = measure_env_overhead(n=2)  # the performance table's figure: of LinearPath-v0
+    r = measure_env_overhead(n=2)  # the performance table's figure: of LinearPath-v2
     assert set(r) == {"env_steps_per_s", "bare_runs_per_s", "overhead_pct"}
     assert r["env_steps_per_s"] > 0 and r["bare_runs_per_s"] > 0

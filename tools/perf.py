@@ -30,6 +30,9 @@ import numpy as np
 
 from ffgym.cell import RobotCell
 
+#: the env whose cost over a bare run is measured: the latest id of the first task
+ENV_ID = "ffgym/LinearPath-v2"
+
 
 def _median_time(fn, repeat: int) -> float:
     times = []
@@ -90,7 +93,8 @@ def measure(task: str = "linear", repeat: int = 7, scenario: str = "default") ->
     except ImportError:
         pass
     else:
-        env = measure_env_overhead()
+        env = measure_env_overhead(env_id=ENV_ID)
+        out["env_id"] = ENV_ID
         out["env_steps_per_s"] = env["env_steps_per_s"]
         out["env_overhead_pct"] = env["overhead_pct"]
     out["record_mb"] = record_bytes / 2**20

@@ -13,7 +13,8 @@ def performance_block(repo: Repo) -> str:
         f"`{d['task']}` run {d['run_wall_s']:.3f} s vs bare physics {d['physics_wall_s']:.3f} s "
         f"({d['physics_steps']} physics steps), **ratio {d['ratio']:.2f}** (goal <= 2.0); "
         f"{d['batch_runs_per_s']:.1f} runs/s over {d['cores']} cores (scaling "
-        f"{d['batch_scaling']:.2f}); the Gymnasium env adds {d['env_overhead_pct']:.1f} % "
+        f"{d['batch_scaling']:.2f}); the Gymnasium env (`{d['env_id']}`) adds "
+        f"{d['env_overhead_pct']:.1f} % "
         f"({d['env_steps_per_s']:.1f} env steps/s); one run's record {d['record_mb']:.2f} MB."
     )
 
