@@ -242,12 +242,13 @@ def xgboost_orientation_block(repo: Repo) -> str:
     other_gains = sum(x["ok"] for x in others if "standard path rms" not in x["case"])
     other_starts = sum(x["ok"] for x in others if "standard path rms" in x["case"])
     n_gains = sum("standard path rms" not in x["case"] for x in others)
+    shipped_lat = repo.load("xgboost-ilc")["profile"]["circle"]["lateral_accel"]
     for name in XGBOOST_TOOL:
         d = repo.load(name)
         band = {x["case"]: x for x in d["bands"]}
         args = " ".join(f"`--tool {t}={a:g},{b:g}`" for t, (a, b) in d.get("tool", {}).items())
         lat = d["profile"]["circle"]["lateral_accel"]
-        if lat != repo.load("xgboost-ilc")["profile"]["circle"]["lateral_accel"]:
+        if lat != shipped_lat:
             args += f" `--lateral-accel {lat:g}`"
 
         def g(case: str, fmt: str = "{:.2f}x") -> str:
