@@ -229,3 +229,22 @@ def test_position_inverse_follows_the_drives_velocity_feedforward(gain: float) -
     ff = flex_start(c.reference, c.nominal, c.controller, "position", c.nominal.gears)
     std = c.plant.run(c.reference, c.signals("standard"), seed=0)
     assert rmse(c.plant.run(c.reference, ff, seed=0)) < 0.1 * rmse(std)
+
+
+def test_the_position_start_command_stays_within_the_joint_speed() -> None:
+    """A lead on ``lange-path1``'s corner asks the position interface for more than the joint
+    speed; ``within_joint_speed`` scales that joint's offset so the drive accepts it, and
+    leaves a command within the limits as it is (bit for bit)."""
+    from ffgym.baselines.ilc.flex import within_joint_speed
+    from ffgym.feedforward import Limits, for_interface
+
+    cell = RobotCell.make("lange-path1")
+    r, nom = cell.reference, cell.nominal
+    limits = Limits.of(nom)
+    lead = r.q + 1.0 * r.qd  # a 1 s lead: its derived speed includes qdd (s)
+    assert check_signals("position", r, limits, for_interface("position", r, q_c=lead))
+    fixed = within_joint_speed(r, nom, lead)
+    assert check_signals("position", r, limits, for_interface("position", r, q_c=fixed)) is None
+    assert not np.array_equal(fixed, lead)
+    small = r.q + 1e-4 * r.qd
+    assert np.array_equal(within_joint_speed(r, nom, small), small)

@@ -98,9 +98,10 @@ def test_config_rejects_bad_values() -> None:
 
 
 @pytest.fixture(scope="module")
-def short_task():  # a 0.3 m line on the KRC1 (12 ms interpolation, position interface)
+def short_task():  # a 0.3 m line on the KRC1 (12 ms interpolation, position interface) at the
+    # second paper's path speeds
     return custom_task(
-        line((0.9, -0.15, 0.6), (0.9, 0.15, 0.6)), speed=1.0, name="lange-short", controller="krc1"
+        line((0.9, -0.15, 0.6), (0.9, 0.15, 0.6)), speed=0.4, name="lange-short", controller="krc1"
     )
 
 
@@ -153,6 +154,54 @@ def test_reproduce_runs_on_the_papers_robot() -> None:
         ctl = h.cell(task).controller
         assert (ctl.name, ctl.integral_corner_ratio, ctl.kp) == ("krc1", 0.05, (30.0,))
     assert _Campaign("default", 0, 1).cell(PATH1).controller.integral_corner_ratio == 0.25
+
+
+#: the paths' digests (Task.digest) recorded in the job files ffgym 0.3 wrote, for example
+#: leaderboard/results/generalization/jobs/*.json before 0.4 regenerated them
+DIGESTS_0_3 = {
+    "lange-path1": "177ba14b6776562113a9f2032a6f5246af5c86eb6fd8f23886cc8a23b0352282",
+    "lange-path2": "6c7e3361182e42a6c7062acf397a6036301b901cde0232b9950fc2444c2e7def",
+}
+
+
+def test_the_earlier_paths_are_what_earlier_results_ran_on() -> None:
+    """``lange-path*-vff`` is the 0.3 definition (under its 0.3 name and controller name it has
+    the digest the 0.3 job files recorded); the shipped path is it at LANGE_TIME_SCALE on the
+    KRC1 without velocity feedforward, and ``--earlier-paths`` runs it."""
+    import dataclasses
+
+    from ffgym.config import get_controller
+    from ffgym.tasks import get_task
+    from ffgym.tasks.catalogue import LANGE_TIME_SCALE
+
+    for name, digest in DIGESTS_0_3.items():
+        earlier = get_task(f"{name}-vff")
+        assert dataclasses.replace(earlier, name=name, controller="krc1").digest() == digest
+        now = get_task(name)
+        assert now.digest() != digest and now.controller == "krc1"
+        assert now.speed == pytest.approx(earlier.speed * LANGE_TIME_SCALE, rel=1e-12)
+        assert now.jerk == pytest.approx(earlier.jerk * LANGE_TIME_SCALE**3, rel=1e-12)
+    assert get_controller("krc1").position_vff_gain == 0.0
+    assert get_controller("krc1-vff").position_vff_gain == 1.0
+    assert get_controller("krc1").replace(position_vff_gain=1.0, name="krc1-vff") == get_controller(
+        "krc1-vff"
+    )
+    h = _Campaign("default", 0, 1, earlier=True)
+    assert h.cell(PATH1).task.speed == 1.2 and h.cell(PATH1).controller.name == "krc1-vff"
+
+
+def test_the_shipped_paths_are_the_studied_speed_and_servo() -> None:
+    """Two committed outputs of two commands: ``ffgym reproduce lange`` on the shipped paths and
+    the sensitivity run on the earlier paths with the adopted servo and speed; the same
+    Table 1 to the last bit."""
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[1] / "docs" / "results"
+    shipped = json.loads((results / "lange.json").read_text())
+    studied = json.loads((results / "lange-servo-no-vff-speed-0.37.json").read_text())
+    assert studied["paths"] == "earlier" and "paths" not in shipped
+    assert studied["servo"] == {"position_vff_gain": 0.0} and studied["speed_scale"] == 0.37
+    assert shipped["rows"] == studied["rows"] and shipped["bands"] == studied["bands"]
 
 
 @pytest.mark.slow

@@ -240,7 +240,7 @@ def test_tuner_tables_runs_to_reach() -> None:
     from ffgym.benchmarks.jobresult import Evaluation, JobResult, JobSpecRecord, TrialResult
     from ffgym.benchmarks.tuner_tables import moonshot_rows, runs_to_reach
 
-    def job(tuner: str, trials: list[float], final: float) -> JobResult:
+    def job(tuner: str, trials: list[float], final: float | None) -> JobResult:
         spec = JobSpecRecord(
             "paper", "circle", tuner, 0, 30, "rmse", None, None, (), {}, "", "", tuner
         )
@@ -258,3 +258,8 @@ def test_tuner_tables_runs_to_reach() -> None:
     (row,) = moonshot_rows([j, job("xgboost-ilc", [2.0, 0.2], 0.2)], "twin-ilc")
     assert row["paper"] == "xgboost-ilc" and row["reach"] == 3.0
     assert row["ratio"] == pytest.approx(5.0)
+    # a tuned run the drive refused has no metric: the row counts it failed, it does not crash
+    (row,) = moonshot_rows(
+        [j, job("twin-ilc", [1.0], None), job("xgboost-ilc", [0.2], 0.2)], "twin-ilc"
+    )
+    assert row["final"] == float("inf") and row["ratio"] == 0.0

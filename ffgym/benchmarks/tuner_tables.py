@@ -51,7 +51,10 @@ def _ok(jobs: _Jobs) -> list[JobResult]:
 
 
 def _final(job: JobResult, metric: str) -> float:
-    return float(job.evals[0].tuned[metric])
+    """The tuned result's metric; inf when the tuned run faulted or was refused (no metric), as
+    the statistics count a failed run."""
+    v = job.evals[0].tuned[metric]
+    return float("inf") if v is None else float(v)
 
 
 def _imp(e: Evaluation, metric: str) -> float:

@@ -76,22 +76,24 @@ def lange_smoothing_block(repo: Repo) -> str:
     return "\n".join(lines)
 
 
-#: the ``--fir-fit`` runs of docs/lange.md: (file of docs/results, column head)
+#: the ``--fir-fit`` runs of docs/lange.md: (file of docs/results, column head); all but the
+#: first on the paths' earlier definitions (``--earlier-paths``: full speed, ``krc1-vff``)
 LANGE_FIR_FITS: tuple[tuple[str, str], ...] = (
-    ("lange-fir-fit-ideal", "`kr6`, ideal plant"),
-    ("lange-fir-fit-ideal-ffr14", "`ffr14`, ideal plant"),
-    ("lange-fir-fit-default", "`kr6`, default plant"),
-    ("lange-fir-fit-vff-0.8", "`kr6`, default plant, `krc1` with 0.8 of the velocity feedforward"),
+    ("lange-fir-fit-default", "as shipped: `kr6`, default plant"),
+    ("lange-fir-fit-earlier", "earlier paths: `kr6`, default plant, `krc1-vff`"),
+    ("lange-fir-fit-ideal", "earlier paths: `kr6`, ideal plant"),
+    ("lange-fir-fit-ideal-ffr14", "earlier paths: `ffr14`, ideal plant"),
+    ("lange-fir-fit-vff-0.8", "earlier paths, 0.8 of the velocity feedforward"),
     (
         "lange-fir-fit-no-vff-36hz",
-        "`kr6`, default plant, `krc1` without velocity feedforward (middle calibrated row below)",
+        "earlier paths, no velocity feedforward, loops calibrated (middle calibrated row below)",
     ),
 )
 
-#: the servo sensitivity study of docs/lange.md (``ffgym reproduce lange --json --servo ...``,
-#: the settings are read from each file): the files of docs/results, ``lange`` = as shipped
+#: the servo sensitivity study of docs/lange.md (``ffgym reproduce lange --earlier-paths --json
+#: --servo ...``, the settings are read from each file): the files of docs/results
 LANGE_SERVO: tuple[str, ...] = (
-    "lange",
+    "lange-earlier",
     "lange-servo-integrator-0.05",
     "lange-servo-integrator-0.5",
     "lange-servo-vff-0.9",
@@ -105,17 +107,26 @@ LANGE_SERVO: tuple[str, ...] = (
 )
 
 
-def _servo_args(servo: dict[str, Any]) -> str:
+def _options(d: dict[str, Any]) -> str:
+    """The ``ffgym reproduce lange`` options a committed output was run with (read from it)."""
+
     def value(v: Any) -> str:
         return ",".join(f"{x:g}" for x in v) if isinstance(v, list) else f"{v:g}"
 
-    return " ".join(f"`{k}={value(v)}`" for k, v in servo.items()) or "(as shipped)"
+    parts = ["`--earlier-paths`"] if d.get("paths") == "earlier" else []
+    parts += [f"`{k}={value(v)}`" for k, v in (d.get("servo") or {}).items()]
+    if d.get("speed_scale") is not None:  # the paths' motion faster or slower in time
+        parts.append(f"`--speed-scale {d['speed_scale']:g}`")
+    if d.get("plant_seed") is not None:  # another draw of the plant family
+        parts.append(f"`--plant-seed {d['plant_seed']}`")
+    return " ".join(parts) or "(as shipped)"
 
 
-#: the path-speed study of docs/lange.md (``ffgym reproduce lange --json --servo ...
-#: --speed-scale F``): the files of docs/results, ``lange`` = as shipped
+#: the path-speed study of docs/lange.md (``ffgym reproduce lange --earlier-paths --json
+#: --servo ... --speed-scale F``): the files of docs/results; ``lange`` (as shipped) after the
+#: row it adopted
 LANGE_SPEED: tuple[str, ...] = (
-    "lange",
+    "lange-earlier",
     "lange-servo-speed-0.5",
     "lange-servo-no-vff",
     "lange-servo-no-vff-speed-0.6",
@@ -123,6 +134,7 @@ LANGE_SPEED: tuple[str, ...] = (
     "lange-servo-no-vff-speed-0.45",
     "lange-servo-no-vff-speed-0.4",
     "lange-servo-no-vff-speed-0.37",
+    "lange",
     "lange-servo-no-vff-speed-0.37-draw1",
     "lange-servo-no-vff-speed-0.37-draw2",
     "lange-servo-no-vff-speed-0.37-draw3",
@@ -160,14 +172,8 @@ def _lange_servo_table(repo: Repo, names: Sequence[str]) -> str:
             b = gain[key]
             return f"{b['ratio']:.2f}x" + ("" if b["ok"] else "*")
 
-        scale = d.get("speed_scale")
-        label = _servo_args(d.get("servo") or {})
-        if scale is not None:  # the paths' motion faster or slower in time (--speed-scale)
-            label = ("" if label == "(as shipped)" else label + " ") + f"`--speed-scale {scale:g}`"
-        if d.get("plant_seed") is not None:  # another draw of the plant family
-            label += f" `--plant-seed {d['plant_seed']}`"
         lines.append(
-            f"| {label} "
+            f"| {_options(d)} "
             f"| {std['path1_max_encoder_mm'] / std['paper_path1_max_mm']:.2f} "
             f"| {std['path1_rms_encoder_mm'] / std['paper_path1_rms_mm']:.2f} "
             f"| {std['path2_rms_encoder_mm'] / std['paper_path2_rms_mm']:.2f} "

@@ -49,9 +49,51 @@ PERIODIC_MEASURE = (1.0 / PERIODS, 1.0 - 1.0 / PERIODS)
 FIRST_ACCEL, FIRST_JERK = 12.5, 125.0
 
 
+#: the second paper's paths run at this fraction of the profile we first gave them (1.2 and
+#: 1.0 m/s, 8 m/s^2, 80 m/s^3, 12 m/s^2 lateral), in time (:meth:`Task.time_scaled`): the paper
+#: gives no speed ("full speed according to the path planning algorithm of the KRC1"), and at
+#: this one the KRC1's standard controller on path 1 has the paper's maximal error (Table 1,
+#: 5.369 mm), the rule the first paper's profile follows (docs/lange.md, "The paths' speed")
+LANGE_TIME_SCALE = 0.37
+
+
 def _periodic(one: Path) -> Path:
     return chain(*([one] * PERIODS))
 
+
+#: the second paper's paths as they were before ffgym 0.4 (the ``-vff`` tasks below)
+_LANGE_EARLIER = (
+    Task(
+        "lange-path1",
+        _lange_path1(),
+        speed=1.2,
+        accel=8.0,
+        jerk=80.0,
+        lateral_accel=12.0,
+        controller="krc1-vff",
+        kind="composite",
+        size=0.6,
+        plane="horizontal",
+        description="straight segments, an edge and a circle",
+        source="paper 2, Fig. 8 (test path)",
+        robot="kr6",
+    ),
+    Task(
+        "lange-path2",
+        _lange_path2(),
+        speed=1.0,
+        accel=8.0,
+        jerk=80.0,
+        lateral_accel=12.0,
+        controller="krc1-vff",
+        kind="composite",
+        size=0.3,
+        plane="other",
+        description="a horizontal and a vertical circle, r = 150 mm (training path)",
+        source="paper 2, Sec. 4 (training path)",
+        robot="kr6",
+    ),
+)
 
 TASKS: dict[str, Task] = {
     t.name: t
@@ -127,36 +169,7 @@ TASKS: dict[str, Task] = {
             measure=PERIODIC_MEASURE,
             robot="ir361",
         ),
-        Task(
-            "lange-path1",
-            _lange_path1(),
-            speed=1.2,
-            accel=8.0,
-            jerk=80.0,
-            lateral_accel=12.0,
-            controller="krc1",
-            kind="composite",
-            size=0.6,
-            plane="horizontal",
-            description="straight segments, an edge and a circle at full speed",
-            source="paper 2, Fig. 8 (test path)",
-            robot="kr6",
-        ),
-        Task(
-            "lange-path2",
-            _lange_path2(),
-            speed=1.0,
-            accel=8.0,
-            jerk=80.0,
-            lateral_accel=12.0,
-            controller="krc1",
-            kind="composite",
-            size=0.3,
-            plane="other",
-            description="a horizontal and a vertical circle, r = 150 mm (training path)",
-            source="paper 2, Sec. 4 (training path)",
-            robot="kr6",
-        ),
+        *(t.time_scaled(LANGE_TIME_SCALE, controller="krc1") for t in _LANGE_EARLIER),
     ]
 }
 
@@ -188,6 +201,21 @@ TASKS.update(
             description=f"{TASKS[n].description} (earlier profile: 10 m/s^2, 100 m/s^3)",
         )
         for n in EARLIER_PROFILE
+    }
+)
+
+
+#: the second paper's paths as they were before ffgym 0.4: the profile above at full scale on
+#: the KRC1 with full velocity feedforward (``krc1-vff``); what results written before ran
+EARLIER_LANGE: tuple[str, ...] = tuple(t.name for t in _LANGE_EARLIER)
+TASKS.update(
+    {
+        f"{t.name}-vff": dataclasses.replace(
+            t,
+            name=f"{t.name}-vff",
+            description=f"{t.description} (earlier: full speed, the KRC1 with velocity feedforward)",
+        )
+        for t in _LANGE_EARLIER
     }
 )
 

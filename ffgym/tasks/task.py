@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -75,6 +75,20 @@ class Task:
 
     def controller_config(self) -> ControllerConfig:
         return get_controller(self.controller)
+
+    def time_scaled(self, f: float, **changes: Any) -> Task:
+        """The same path with its motion ``f`` times as fast in time: speed x f, acceleration
+        and lateral acceleration x f^2, jerk x f^3 (``changes``: other fields to set)."""
+        if f == 1.0 and not changes:
+            return self
+        return dataclasses.replace(
+            self,
+            speed=self.speed * f,
+            accel=self.accel * f**2,
+            jerk=self.jerk * f**3,
+            lateral_accel=self.lateral_accel * f**2,
+            **changes,
+        )
 
     def digest(self) -> str:
         """SHA-256 of what the task makes the robot do (every field but the prose:

@@ -38,7 +38,7 @@ from scipy.signal import lfilter
 
 from ffgym.baselines.ilc.lifted import Channel, LoopModel, hat_basis
 from ffgym.config import ControllerConfig, GearDatasheet
-from ffgym.feedforward import for_interface
+from ffgym.feedforward import Limits, for_interface
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.precomp import joint_gains, pi_inverse
 from ffgym.parametrizations.sequence import ipo_knots
@@ -152,13 +152,36 @@ def flex_start(
     if g != 1.0:
         drive = drive + (1.0 - g) * np.gradient(inv.reported, r.dt, axis=0)
     if g == 0.0:
-        return for_interface("position", r, q_c=inv.reported + drive / kp)
-    a = np.exp(-kp / g * r.dt)
-    c = np.empty_like(drive)
-    for j in range(r.n_joints):  # g c' = drive - kp c, zero-order hold, c(0) = 0
-        u = np.concatenate([[0.0], drive[:-1, j]]) * (1.0 - a[j]) / kp[j]
-        c[:, j] = lfilter([1.0], [1.0, -a[j]], u)
-    return for_interface("position", r, q_c=inv.reported + c)
+        q_c = inv.reported + drive / kp
+    else:
+        a = np.exp(-kp / g * r.dt)
+        c = np.empty_like(drive)
+        for j in range(r.n_joints):  # g c' = drive - kp c, zero-order hold, c(0) = 0
+            u = np.concatenate([[0.0], drive[:-1, j]]) * (1.0 - a[j]) / kp[j]
+            c[:, j] = lfilter([1.0], [1.0, -a[j]], u)
+        q_c = inv.reported + c
+    return for_interface("position", r, q_c=within_joint_speed(r, nominal, q_c))
+
+
+def within_joint_speed(
+    r: Reference, nominal: NominalModel, q_c: np.ndarray, margin: float = 0.9
+) -> np.ndarray:
+    """``q_c`` with each joint's offset from the reference scaled down, only where needed, so
+    that the speed the position interface derives from it stays within ``margin`` of the
+    joint speed: the drive refuses a faster command (:func:`ffgym.feedforward.check_signals`),
+    and a lead of 1 / kp on a position loop without velocity feedforward asks for one at a
+    sharp corner (``lange-path1``'s)."""
+    lim = margin * Limits.of(nominal).joint_speed
+    d = q_c - r.q
+    grad = np.gradient(d, r.dt, axis=0)  # the derived speed is qd + grad, linear in the offset
+    out = np.array(q_c, float)
+    for j in range(r.n_joints):
+        over = np.abs(r.qd[:, j] + grad[:, j]) > lim[j]
+        if over.any():  # |qd + s grad| <= lim at every sample: s <= (lim - sign(grad) qd) / |grad|
+            gk, vk = grad[over, j], r.qd[over, j]
+            s = float(np.min((lim[j] - np.sign(gk) * vk) / np.abs(gk)))
+            out[:, j] = r.q[:, j] + max(s, 0.0) * d[:, j]
+    return out
 
 
 # --------------------------------------------------------------------------- lifted model

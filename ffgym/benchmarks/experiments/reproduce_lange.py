@@ -16,7 +16,6 @@ deviations of industrial robots", European Control Conference (ECC), 1999.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import sys
 import time
@@ -46,7 +45,7 @@ from ffgym.errors import FFGymError
 from ffgym.metrics import path_max_mm, path_rms_mm
 from ffgym.papers import SECOND_T1
 from ffgym.record import FeedforwardSignals, MeasuredRun, RunRecord
-from ffgym.tasks import Task, get_task
+from ffgym.tasks import get_task
 from ffgym.tasks.geometry import Arc
 from ffgym.trials import Refusal, Seeds, TrialRunner, evaluate, measured_run
 from ffgym.tuning import TaskView, Tuner
@@ -71,11 +70,13 @@ class _Campaign:
         plant_seed: int | None = None,
         servo: Mapping[str, Any] | None = None,  # ControllerConfig fields (sensitivity runs)
         speed_scale: float = 1.0,  # both paths' motion this much faster in time (sensitivity)
+        earlier: bool = False,  # the paths' earlier definitions (EARLIER_LANGE, ``-vff``)
     ) -> None:
         self.scenario, self.seed, self.budget, self.robot = scenario, seed, budget, robot
         self.plant_seed = plant_seed
         self.servo: dict[str, Any] = dict(servo or {})
         self.speed_scale = speed_scale
+        self.earlier = earlier
         self.seeds = Seeds(seed)
         self.cells: dict[str, RobotCell] = {}
         self.runs = 0
@@ -84,13 +85,17 @@ class _Campaign:
     def cell(self, task: str) -> RobotCell:
         if task not in self.cells:
             self.cells[task] = RobotCell.make(
-                time_scaled(get_task(task), self.speed_scale),
+                get_task(self.task_name(task)).time_scaled(self.speed_scale),
                 self.scenario,
                 robot=self.robot,
                 plant_seed=self.plant_seed,
                 **self.servo,
             )
         return self.cells[task]
+
+    def task_name(self, task: str) -> str:
+        """The named task run for ``task`` (PATH1, PATH2): its earlier definition if asked."""
+        return f"{task}-vff" if self.earlier else task
 
     def view(self, task: str) -> TaskView:
         return TaskView.of(self.cell(task))
@@ -115,22 +120,6 @@ class _Campaign:
         if isinstance(rec, Refusal):
             raise FFGymError(f"the controller refused the feedforward on {task}: {rec.reason}")
         return rec
-
-
-def time_scaled(task: Task, f: float) -> Task:
-    """``task`` with its motion ``f`` times as fast in time, the same path: speed x f,
-    acceleration and lateral acceleration x f^2, jerk x f^3 (the paper says "full speed
-    according to the path planning algorithm of the KRC1" and gives no speed: a sensitivity
-    study of our reconstruction, ``--speed-scale``)."""
-    if f == 1.0:
-        return task
-    return dataclasses.replace(
-        task,
-        speed=task.speed * f,
-        accel=task.accel * f**2,
-        jerk=task.jerk * f**3,
-        lateral_accel=task.lateral_accel * f**2,
-    )
 
 
 #: rows of Table 1: standard, universal, adapted and learned commands per variant
@@ -171,15 +160,20 @@ def reproduce(
     plant_seed: int | None = None,
     servo: Mapping[str, Any] | None = None,
     speed_scale: float = 1.0,
+    earlier: bool = False,
 ) -> tuple[list[dict[str, Any]], int, dict[str, RunRecord]]:
     """Rows of Table 1, the plant runs used by the tuners, and the path-1 records (plots).
     ``learning``: the tuners' learning parameters (None: :class:`LangeConfig`'s defaults);
     ``robot`` None: the paths' own robot (:func:`paper_robot`); ``on_row`` is called after each
     of the :data:`ROWS` rows (progress); ``servo``: controller fields set on both paths'
     controller (``--servo``, a sensitivity study; None: the paths' controller as shipped);
-    ``speed_scale``: both paths' motion that much faster in time (:func:`time_scaled`)."""
+    ``speed_scale``: both paths' motion that much faster in time (:meth:`Task.time_scaled`);
+    ``earlier``: the paths' definitions before ffgym 0.4 (``lange-path*-vff``: full speed, the
+    KRC1 with velocity feedforward), which the sensitivity studies of docs/lange.md ran on."""
     cfg = learning or LangeConfig()
-    h = _Campaign(scenario, seed, budget, robot or paper_robot(), plant_seed, servo, speed_scale)
+    h = _Campaign(
+        scenario, seed, budget, robot or paper_robot(), plant_seed, servo, speed_scale, earlier
+    )
     rows: list[dict[str, Any]] = []
     recs: dict[str, RunRecord] = {}
 
@@ -244,6 +238,7 @@ def fir_fit(
     robot: str | None = None,
     plant_seed: int | None = None,
     servo: Mapping[str, Any] | None = None,
+    earlier: bool = False,
 ) -> dict[str, Any]:
     """What the paper's FIR structure can represent at best: the learned commands of path 1
     (rms-joint stages, from the universal controller's model) fitted by least squares with
@@ -253,7 +248,7 @@ def fir_fit(
     from ffgym.baselines.lange.learn import MotorFrame
     from ffgym.parametrizations.fir import coupled_axes
 
-    h = _Campaign(scenario, seed, 60, robot or paper_robot(), plant_seed, servo)
+    h = _Campaign(scenario, seed, 60, robot or paper_robot(), plant_seed, servo, earlier=earlier)
     cfg = learning or LangeConfig()
     uni = h.drive(LangeUniversal(cfg), PATH2)
     assert isinstance(uni, LangeUniversal)
@@ -303,6 +298,7 @@ def fir_fit(
         "robot": h.robot,
         "scenario": scenario,
         "servo": h.servo,
+        **({"paths": "earlier"} if earlier else {}),
         "rows": rows,
         "runs_used": h.runs,
     }
@@ -470,7 +466,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         type=servo_setting,
         action="append",
         default=[],
-        help="set a servo-tuning field of the paths' controller (krc1) for a sensitivity study: "
+        help="set a servo-tuning field of the paths' controller (krc1; krc1-vff with --earlier-paths) for a sensitivity study: "
         f"{', '.join(SERVO_FIELDS)}; per-joint fields take one number or one per joint "
         "(e.g. integral_corner_ratio=0.05, kp=18,18,18,21,21,21); repeatable",
     )
@@ -482,6 +478,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="run both paths F times as fast in time (speed x F, accelerations x F^2, jerk x "
         "F^3; the paper gives no speed: a sensitivity study; default 1, not with --fir-fit)",
     )
+    ap.add_argument(
+        "--earlier-paths",
+        action="store_true",
+        help="run the paths' definitions before ffgym 0.4 (lange-path1-vff, lange-path2-vff: "
+        "1.2 and 1.0 m/s on the KRC1 with velocity feedforward), as the sensitivity studies did",
+    )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
     if args.fir_fit and args.speed_scale != 1.0:
@@ -492,7 +494,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     servo = dict(args.servo)
     if args.fir_fit:
-        fits = fir_fit(args.scenario, args.seed, learning, robot, args.plant_seed, servo)
+        fits = fir_fit(
+            args.scenario, args.seed, learning, robot, args.plant_seed, servo, args.earlier_paths
+        )
         print(json.dumps(fits, indent=1) if args.json else format_fir_fit(fits))
         return 0
     t0 = time.perf_counter()
@@ -506,6 +510,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             plant_seed=args.plant_seed,
             servo=servo,
             speed_scale=args.speed_scale,
+            earlier=args.earlier_paths,
         )
     wall = time.perf_counter() - t0
     if args.json:
@@ -514,6 +519,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             "plant_seed": args.plant_seed,
             "servo": servo,
             **({"speed_scale": args.speed_scale} if args.speed_scale != 1.0 else {}),
+            **({"paths": "earlier"} if args.earlier_paths else {}),
             "rows": rows,
             "runs_used": runs,
             "wall_s": round(wall, 1),
