@@ -4,7 +4,8 @@ Each paper's tasks are written for its paper's robot (``Task.robot``): the first
 ``linear`` and ``circle`` for ``ffr14`` (its 14 kg class), the second paper's ``lange-path*``
 for ``kr6`` (its KUKA KR 6/1), the third paper's ``circle-*`` for ``ir361`` (its KUKA IR 361).
 The FFR14 versions of the second and third papers' tasks (the only robot they ran on before
-the robot became part of a task) stay available as ``NAME-ffr14``.
+the robot became part of a task) stay available as ``NAME-ffr14``; the second paper's paths
+as they were before ffgym 0.4 (full speed, ``krc1-vff``) as ``lange-path*-vff``.
 """
 
 from __future__ import annotations
@@ -174,7 +175,8 @@ TASKS: dict[str, Task] = {
 }
 
 
-#: the second and third papers' tasks on FFR14, as they ran before each paper had its robot
+#: the second and third papers' tasks on FFR14, the robot they ran on before each paper had its own
+#: (today's definitions; the second paper's earlier ones are the ``-vff`` tasks below)
 FFR14_VERSIONS: tuple[str, ...] = tuple(n for n, t in TASKS.items() if t.robot != "ffr14")
 TASKS.update(
     {
