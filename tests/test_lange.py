@@ -206,13 +206,21 @@ def test_the_shipped_paths_are_the_studied_speed_and_servo() -> None:
 
 @pytest.mark.slow
 def test_fir_fit_shows_the_structural_limit() -> None:
-    """Fitted in sample to the learned commands, Eq. 4 + 6 stays below the universal band's
-    floor on the ideal plant; with past increments the same fit passes it (docs/lange.md)."""
-    r = fir_fit("ideal")
-    rows = {x["fit"]: x["path1_max_encoder_mm"] for x in r["rows"]}
-    std = rows["standard"]
-    assert std / rows[FIR_FITS[0][0]] < 2.47 < std / rows[FIR_FITS[2][0]]
-    assert rows["learned commands (rms-joint)"] < rows[FIR_FITS[2][0]]
+    """On the paths' earlier definitions (the KRC1 with velocity feedforward), Eq. 4 + 6 fitted
+    in sample to the learned commands stays below the universal band's floor on the ideal
+    plant, and with past increments the same fit passes it; on the shipped servo (no velocity
+    feedforward) future increments alone pass it (docs/lange.md)."""
+
+    def gains(earlier: bool) -> dict[str, float]:
+        rows = {
+            x["fit"]: x["path1_max_encoder_mm"] for x in fir_fit("ideal", earlier=earlier)["rows"]
+        }
+        return {k: rows["standard"] / v for k, v in rows.items()}
+
+    before = gains(True)
+    assert before[FIR_FITS[0][0]] < 2.47 < before[FIR_FITS[2][0]]
+    assert before["learned commands (rms-joint)"] > before[FIR_FITS[2][0]]
+    assert gains(False)[FIR_FITS[0][0]] > 2.47
 
 
 @pytest.mark.slow
