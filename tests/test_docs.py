@@ -263,6 +263,8 @@ RESULTS = {
     "xgboost-ilc-profile-15.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 15 --jerk 150",
     "xgboost-ilc-profile-20.json": "ffgym reproduce xgboost-ilc --json --quiet --accel 20 --jerk 200",
     "xgboost-ilc-orientations.json": "python -m ffgym.benchmarks.experiments.orientation --step 5 --json --quiet",
+    "xgboost-ilc-tool-best-line.json": "ffgym reproduce xgboost-ilc --json --quiet --tool linear=-20,-25",
+    "xgboost-ilc-tool-best-line-circle-12.json": "ffgym reproduce xgboost-ilc --json --quiet --tool linear=-20,-25 --lateral-accel 12",
     "xgboost-ilc-tool-best.json": "ffgym reproduce xgboost-ilc --json --quiet --tool linear=-20,-25 --tool circle=0,0",
     "xgboost-ilc-tool-best-circle-12.json": "ffgym reproduce xgboost-ilc --json --quiet --tool linear=-20,-25 --tool circle=0,0 --lateral-accel 12",
     "xgboost-ilc-circle-12.json": "ffgym reproduce xgboost-ilc --json --quiet --lateral-accel 12",

@@ -203,6 +203,8 @@ def xgboost_profile_block(repo: Repo) -> str:
 #: xgboost-ilc --json --tool ... [--lateral-accel L]``; the settings are read from each file)
 XGBOOST_TOOL: tuple[str, ...] = (
     "xgboost-ilc",
+    "xgboost-ilc-tool-best-line",
+    "xgboost-ilc-tool-best-line-circle-12",
     "xgboost-ilc-tool-best",
     "xgboost-ilc-tool-best-circle-12",
 )
