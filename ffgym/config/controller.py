@@ -113,29 +113,25 @@ def exact_seconds(x: float) -> float:
 _exact = exact_seconds
 
 
+_KRC1 = ControllerConfig(
+    name="krc1",
+    interface="position",
+    ipo_dt=0.012,
+    velocity_bandwidth_hz=(12.0, 12.0, 12.0, 15.0, 15.0, 15.0),
+    kp=(18.0, 18.0, 18.0, 21.0, 21.0, 21.0),
+    position_vff_gain=0.0,
+)
+
 CONTROLLERS: dict[str, ControllerConfig] = {
     # first paper: SIASUN controller, torque and velocity feedforward, 4 ms interpolation
     "siasun": ControllerConfig(),
     # second paper: KUKA KRC1, only a (fictive) joint path can be commanded, every 12 ms; a
     # position loop around the velocity loop with no velocity feedforward, as the paper
-    # describes its servo (docs/lange.md, "The paper's servo")
-    "krc1": ControllerConfig(
-        name="krc1",
-        interface="position",
-        ipo_dt=0.012,
-        velocity_bandwidth_hz=(12.0, 12.0, 12.0, 15.0, 15.0, 15.0),
-        kp=(18.0, 18.0, 18.0, 21.0, 21.0, 21.0),
-        position_vff_gain=0.0,
-    ),
+    # describes its servo (docs/lange.md, "The servo the paper describes")
+    "krc1": _KRC1,
     # the KRC1 as shipped before (ffgym 0.3): the command's full speed fed forward to the
     # velocity loop; the earlier second-paper tasks (``lange-path*-vff``) run on it
-    "krc1-vff": ControllerConfig(
-        name="krc1-vff",
-        interface="position",
-        ipo_dt=0.012,
-        velocity_bandwidth_hz=(12.0, 12.0, 12.0, 15.0, 15.0, 15.0),
-        kp=(18.0, 18.0, 18.0, 21.0, 21.0, 21.0),
-    ),
+    "krc1-vff": dataclasses.replace(_KRC1, name="krc1-vff", position_vff_gain=1.0),
     # third paper: KUKA IR 361 + COMRADE, velocity feedforward, 150 Hz position loop
     # (an older analog velocity loop: lower position gain)
     "comrade": ControllerConfig(
