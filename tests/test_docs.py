@@ -226,6 +226,7 @@ RESULTS = {
     "lange.json": "ffgym reproduce lange --json --quiet",
     "lange-earlier.json": "ffgym reproduce lange --earlier-paths --json --quiet",
     "lange-fir-fit-earlier.json": "ffgym reproduce lange --earlier-paths --fir-fit --json",
+    "lange-couplings-all.json": "ffgym reproduce lange --json --quiet --couplings all",
     "lange-fir-fit-default.json": "ffgym reproduce lange --fir-fit --json",
     "lange-fir-fit-ideal.json": "ffgym reproduce lange --earlier-paths --fir-fit --scenario ideal --json",
     "lange-fir-fit-ideal-ffr14.json": "ffgym reproduce lange --earlier-paths --fir-fit --scenario ideal --robot ffr14 --json",

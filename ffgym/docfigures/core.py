@@ -61,6 +61,7 @@ BLOCKS: dict[str, Block] = {
     "lange-fir-fit": Block("docs/lange.md", lange.lange_fir_fit_block),
     "lange-servo": Block("docs/lange.md", lange.lange_servo_block),
     "lange-speed": Block("docs/lange.md", lange.lange_speed_block),
+    "lange-couplings": Block("docs/lange.md", lange.lange_couplings_block),
 }
 
 _PATTERN = (

@@ -201,3 +201,24 @@ def lange_fir_fit_block(repo: Repo) -> str:
             cells.append(f"{v:.2f}" + ("" if fit == "standard" else f" ({std / v:.1f}x)"))
         lines.append(f"| {fit} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def lange_couplings_block(repo: Repo) -> str:
+    """The paper's wrist couplings of Eq. 6 (the default) against couplings between every pair
+    of motors (``ffgym reproduce lange --json --quiet --couplings all``): path 1's gains and the
+    adapted controllers' path 2 maxima (encoder view)."""
+    lines = [
+        "| Eq. 6 couplings | universal, path 1 max gain | adapted max-path, path 1 max gain "
+        "| adapted controllers, path 2 max (mm) | universal, path 2 max (mm) |",
+        "|---|---|---|---|---|",
+    ]
+    for name, label in (("lange", "wrist (the paper's, default)"), ("lange-couplings-all", "all")):
+        d = repo.load(name)
+        ratio = {b["case"].rsplit(", ", 1)[-1]: b["ratio"] for b in d["bands"]}
+        p2 = {r["controller"]: r["path2_max_encoder_mm"] for r in d["rows"]}
+        ad = [v for k, v in p2.items() if k.startswith("adapted")]
+        lines.append(
+            f"| {label} | {ratio['universal']:.2f}x | {ratio['adapted-max-path']:.2f}x "
+            f"| {min(ad):.3f}-{max(ad):.3f} | {p2['universal']:.3f} |"
+        )
+    return "\n".join(lines)
