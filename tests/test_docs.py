@@ -215,6 +215,7 @@ RESULTS = {
     "convergence-default.json": "python -m ffgym.benchmarks.experiments.fidelity --convergence --json",
     "convergence-default-v1.json": "python -m ffgym.benchmarks.experiments.fidelity --convergence "
     "--scenario default-v1 --json",
+    "ilc-model-error.json": "python -m ffgym.benchmarks.experiments.ilc_model_error --json",
     "iso9283-standard.json": "ffgym iso9283 --json --quiet",
     "iso9283-model.json": "ffgym iso9283 --feedforward model --json --quiet",
     "isolation-overhead.json": "python -m tools.isolation_overhead --seeds 2 --budget 10 --json",
@@ -304,6 +305,19 @@ def test_committed_results_robots_calibration(monkeypatch: pytest.MonkeyPatch) -
     task = c["robots"]["ffr14"][0]["task"]
     monkeypatch.setattr(info, "CALIBRATION_TASKS", (task,))
     assert info.calibration("ffr14", c["scenario"], c["seeds"]) == c["robots"]["ffr14"][:1]
+
+
+def test_committed_results_ilc_model_error() -> None:
+    """``lange-path2``'s rows, a fresh run; the ideal plant's compared."""
+    from ffgym.benchmarks.experiments.ilc_model_error import rows
+
+    want = next(
+        r
+        for r in _committed("ilc-model-error.json")["rows"]
+        if r["task"] == "lange-path2" and r["plant"] == "ideal"
+    )
+    fresh = rows(["lange-path2"])[0]  # the ideal plant comes first
+    assert fresh == want
 
 
 @pytest.mark.parametrize("name", ["iso9283-standard.json", "iso9283-model.json"])

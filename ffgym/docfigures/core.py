@@ -42,6 +42,7 @@ BLOCKS: dict[str, Block] = {
     "iso9283-standard": Block("docs/iso9283.md", iso.iso9283_standard_block),
     "iso9283-model": Block("docs/iso9283.md", iso.iso9283_model_block),
     "tuners-moonshot": Block("docs/tuners.md", leaderboard.tuners_moonshot_block),
+    "ilc-model-error": Block("docs/tuners.md", flex.model_error_block),
     "flex-datasheet": Block("docs/tuners.md", flex.datasheet_block),
     "flex-moonshot": Block("docs/tuners.md", flex.moonshot_block),
     "flex-heldout": Block("docs/tuners.md", flex.heldout_block),

@@ -1,4 +1,5 @@
-"""Blocks of docs/tuners.md on ``flex-ilc`` ("Past the elastic floor"): the gear datasheet's
+"""Blocks of docs/tuners.md on the ILC tuners: the lifted model's prediction error
+(``docs/results/ilc-model-error.json``), and on ``flex-ilc`` ("Past the elastic floor") the gear datasheet's
 tolerances (``ffgym.config.params``), and from the committed leaderboard jobs the paper tasks
 against the best paper method (``paper*``), the held-out paths (``generalization-flex``) and
 what a laser tracker buys (``paper-tracker`` against the same tuners' ``paper`` jobs)."""
@@ -132,3 +133,11 @@ def tracker_block(repo: Repo) -> str:
             )
     txt = "; ".join(f"`{t}` {value_range(f, '{:.1f}')}x" for t, f in factors.items() if f)
     return "\n".join(lines) + f"\n\nWhat the tracker buys (encoders-only error / tracker): {txt}."
+
+
+def model_error_block(repo: Repo) -> str:
+    """``python -m ffgym.benchmarks.experiments.ilc_model_error --json``: the lifted model's
+    relative prediction error per motor, per task and plant variant."""
+    from ffgym.benchmarks.experiments.ilc_model_error import markdown
+
+    return markdown(repo.load("ilc-model-error")["rows"])

@@ -11,6 +11,7 @@ nominal, no friction), then one effect of the ``default`` scenario at a time, th
 from __future__ import annotations
 
 import argparse
+import json
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
@@ -51,20 +52,41 @@ def relative_errors(task: str, scenario: object, delay: int, seed: int = 0) -> n
     return np.linalg.norm(measured - predicted, axis=0) / np.linalg.norm(measured, axis=0)
 
 
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m ffgym.benchmarks.experiments.ilc_model_error")
-    ap.add_argument("--tasks", default="linear,circle-v30-0.6,lange-path2")
-    a = ap.parse_args(argv)
-    print("| task | plant | relative prediction error per motor |")
-    print("|---|---|---|")
-    for task in a.tasks.split(","):
+def rows(tasks: list[str]) -> list[dict[str, object]]:
+    """One row per task and plant variant: the relative prediction error per motor."""
+    out: list[dict[str, object]] = []
+    for task in tasks:
         for name, changes in VARIANTS.items():
             sc = get_scenario("ideal").replace(name=f"ideal{name}", **changes)
             d = int(changes.get("delay_cycles", 0))  # type: ignore[call-overload]
-            e = relative_errors(task, sc, d)
-            print(f"| {task} | {name} | {' '.join(f'{x:.2f}' for x in e)} |")
-        e = relative_errors(task, "default", 1)
-        print(f"| {task} | default | {' '.join(f'{x:.2f}' for x in e)} |")
+            out.append(
+                {"task": task, "plant": name, "error": relative_errors(task, sc, d).tolist()}
+            )
+        out.append(
+            {
+                "task": task,
+                "plant": "default",
+                "error": relative_errors(task, "default", 1).tolist(),
+            }
+        )
+    return out
+
+
+def markdown(rows: list[dict[str, object]]) -> str:
+    lines = ["| task | plant | relative prediction error per motor |", "|---|---|---|"]
+    for r in rows:
+        err = " ".join(f"{x:.2f}" for x in r["error"])  # type: ignore[attr-defined]
+        lines.append(f"| {r['task']} | {r['plant']} | {err} |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ffgym.benchmarks.experiments.ilc_model_error")
+    ap.add_argument("--tasks", default="linear,circle-v30-0.6,lange-path2")
+    ap.add_argument("--json", action="store_true", help="print the rows as JSON")
+    a = ap.parse_args(argv)
+    r = rows(a.tasks.split(","))
+    print(json.dumps({"tasks": a.tasks.split(","), "rows": r}, indent=1) if a.json else markdown(r))
     return 0
 
 
