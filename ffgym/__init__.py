@@ -1,8 +1,8 @@
 """ffgym: a Gymnasium environment and benchmark for learning feedforward control of robots.
 
-Importing the package registers the Gymnasium ids ``ffgym/LinearPath-v2``,
-``ffgym/CircularPath-v2``, ``ffgym/PathTuning-v2`` and ``ffgym/PathTuningILC-v2`` and their
-``-v1`` and ``-v0`` versions (:mod:`ffgym.envs`). The Python API (:mod:`ffgym.api`: ``ffgym.Problem``, ``ffgym.bench``,
+Importing the package registers the Gymnasium ids ``ffgym/LinearPath-v3``,
+``ffgym/CircularPath-v3``, ``ffgym/PathTuning-v3`` and ``ffgym/PathTuningILC-v3`` and their
+``-v2``, ``-v1`` and ``-v0`` versions (:mod:`ffgym.envs`). The Python API (:mod:`ffgym.api`: ``ffgym.Problem``, ``ffgym.bench``,
 ``ffgym.BudgetExhausted``) is imported on first use, so ``import ffgym`` stays light.
 """
 

@@ -34,22 +34,46 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 def test_ids_registered_on_import() -> None:
     ids = {k for k in gym.registry if k.startswith("ffgym/")}
     names = ("LinearPath", "CircularPath", "PathTuning", "PathTuningILC")
-    assert ids == set(ENV_IDS) == {f"ffgym/{n}-v{v}" for n in names for v in (0, 1, 2)}
-    assert set(LATEST_IDS) == {f"ffgym/{n}-v2" for n in names}
+    assert ids == set(ENV_IDS) == {f"ffgym/{n}-v{v}" for n in names for v in (0, 1, 2, 3)}
+    assert set(LATEST_IDS) == {f"ffgym/{n}-v3" for n in names}
 
 
-def test_v2_runs_the_paper_profile_and_older_ids_keep_theirs() -> None:
-    """v2 is v1 on the first paper's paths with their Table-4 profile; v0/v1 keep the earlier
-    one (their committed rewards below still hold)."""
+#: the first paper's tasks as ffgym 0.4 defined them (the digests its job files recorded, under
+#: the names ``linear`` and ``circle``): what the -v2 ids keep
+DIGESTS_0_4 = {
+    "linear": "449ceea0decd9d6cfa4121272d8eb15d71733b4fb673807aaea147a3bd679e1d",
+    "circle": "1a7b7c0a11f1ea486590316b1e32631300dd6d5fb8c52455891930619ef7ce03",
+}
+
+
+def test_each_version_runs_its_paths_and_older_ids_keep_theirs() -> None:
+    """v3 runs the first paper's paths as calibrated in ffgym 0.5; v2 keeps them as ffgym 0.4
+    defined them (the digests 0.4 recorded), v0/v1 that on the earlier profile (their committed
+    rewards below still hold)."""
+    import dataclasses
+
     from ffgym.tasks import get_task
 
     for name, task in (("LinearPath", "linear"), ("CircularPath", "circle")):
-        for v, (accel, jerk) in ((0, (10.0, 100.0)), (1, (10.0, 100.0)), (2, (12.5, 125.0))):
+        v2 = get_task(f"{task}-v2")
+        bare = dataclasses.replace(
+            v2, name=task, description=v2.description.removesuffix(" (ffgym 0.4)")
+        )
+        assert bare.digest() == DIGESTS_0_4[task]
+        assert get_task(task).digest() != DIGESTS_0_4[task]
+        for v, (accel, jerk), own in (
+            (0, (10.0, 100.0), f"{task}-a10"),
+            (1, (10.0, 100.0), f"{task}-a10"),
+            (2, (12.5, 125.0), f"{task}-v2"),
+            (3, (16.0, 160.0), task),
+        ):
             env = gym.make(f"ffgym/{name}-v{v}")
             t = env.unwrapped.slots[0].cell.task
-            assert (t.accel, t.jerk) == (accel, jerk), (name, v)
-            assert t.path == get_task(task).path
+            assert (t.name, t.accel, t.jerk) == (own, accel, jerk), (name, v)
+            assert t.path == get_task(own).path and t.rotation == get_task(own).rotation
             env.close()
+    assert get_task("circle").path != get_task("circle-v2").path
+    assert get_task("linear").rotation != get_task("linear-v2").rotation
 
 
 @pytest.mark.parametrize("env_id", ENV_IDS)
@@ -315,6 +339,6 @@ def test_ppo_smoke_64_steps_docs_example() -> None:
 def test_measure_env_overhead_keys() -> None:
     from ffgym.envs.perf import measure_env_overhead
 
-    r = measure_env_overhead(n=2)  # the performance table's figure: of LinearPath-v2
+    r = measure_env_overhead(n=2)  # the performance table's figure: of LinearPath-v3
     assert set(r) == {"env_steps_per_s", "bare_runs_per_s", "overhead_pct"}
     assert r["env_steps_per_s"] > 0 and r["bare_runs_per_s"] > 0

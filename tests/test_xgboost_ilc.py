@@ -166,12 +166,77 @@ def test_orientation_grid_measures_the_reproduce_starting_points() -> None:
     docs/xgboost_ilc.md is comparable with the band table; another orientation changes it."""
     from pathlib import Path
 
-    from ffgym.benchmarks.experiments.orientation import SHIPPED, starting_points
+    from ffgym.benchmarks.experiments.orientation import shipped, starting_points
 
     d = json.loads((Path(__file__).parents[1] / "docs/results/xgboost-ilc.json").read_text())
     rows = {b["case"]: b["ratio"] for b in d["bands"]}
-    ours = starting_points("linear", *SHIPPED)
+    ours = starting_points("linear", *shipped("linear"))
     want = [rows[f"first, linear, nominal-ff RMSE J{j} / paper"] for j in range(1, 7)]
     assert np.allclose(ours, want, atol=1e-4)
     other = starting_points("linear", 0.0, 0.0)
     assert abs(other[3] - ours[3]) > 0.1  # J4 moves with the tilt
+
+
+def _results(name: str) -> dict:
+    from pathlib import Path
+
+    return json.loads((Path(__file__).parents[1] / f"docs/results/{name}.json").read_text())
+
+
+def test_the_shipped_circle_is_the_placement_rules_pick() -> None:
+    """The circle's speed and place are the committed placement sweep's pick (the fastest
+    lateral acceleration of the grid with all six starting points in the window 0.5-2, at its
+    best centre), and a fresh run of that point measures what the file says."""
+    from ffgym.benchmarks.experiments.placement import circle_points
+    from ffgym.tasks import get_task
+    from ffgym.tasks.catalogue import FIRST_CIRCLE_CENTER, FIRST_CIRCLE_LATERAL
+
+    d = _results("xgboost-ilc-placement")
+    full = {
+        p["lateral_accel"]
+        for p in d["points"]
+        if p["ratio"] is not None and all(0.5 <= r <= 2.0 for r in p["ratio"])
+    }
+    assert max(full) == FIRST_CIRCLE_LATERAL  # no faster circle of the grid has all six in
+    pick = d["pick"]
+    assert (pick["lateral_accel"], pick["x"], pick["z"]) == (
+        FIRST_CIRCLE_LATERAL,
+        FIRST_CIRCLE_CENTER[0],
+        FIRST_CIRCLE_CENTER[2],
+    )
+    circle = get_task("circle")
+    assert circle.lateral_accel == FIRST_CIRCLE_LATERAL
+    start = circle.path.sample(np.array([0.0]))[0][0]
+    assert np.allclose(start, np.add(FIRST_CIRCLE_CENTER, (0.1, 0.0, 0.0)))
+    fresh = circle_points(pick["lateral_accel"], pick["x"], pick["z"])
+    assert fresh is not None and np.allclose(fresh, pick["ratio"], atol=1e-9)
+    # and the reproduce measured the same circle
+    rows = {b["case"]: b["ratio"] for b in _results("xgboost-ilc")["bands"]}
+    want = [rows[f"first, circle, nominal-ff RMSE J{j} / paper"] for j in range(1, 7)]
+    assert np.allclose(fresh, want, atol=1e-4)
+
+
+def test_the_line_orientation_and_the_profile_are_their_rules_picks() -> None:
+    """The line's tool orientation is the orientation sweep's pick on the earlier paths and
+    again on the calibrated profile (the rules agree), and the profile is the one of the
+    committed sweep whose line maximum before optimisation is nearest Table 4's."""
+    from ffgym.papers import FIRST_T4
+    from ffgym.tasks.catalogue import FIRST_ACCEL, FIRST_JERK, FIRST_LINE_TOOL
+
+    for name in ("xgboost-ilc-orientations", "xgboost-ilc-orientations-calibrated"):
+        best = _results(name)["paths"]["linear"]["best"]
+        assert (best["tilt"], best["pitch"]) == FIRST_LINE_TOOL, name
+    runs = [
+        _results(n)
+        for n in (
+            "xgboost-ilc",
+            *(f"xgboost-ilc-calibrated-profile-{a}" for a in ("12.5", "14", "15", "17.5")),
+        )
+    ]
+    target = FIRST_T4["linear"]["max"][0]
+    nearest = min(runs, key=lambda d: abs(d["cart_max_model_encoder_mm"]["linear"] - target))
+    assert (nearest["profile"]["linear"]["accel"], nearest["profile"]["linear"]["jerk"]) == (
+        FIRST_ACCEL,
+        FIRST_JERK,
+    )
+    assert "tool" not in runs[0]  # the committed reproduce ran the tasks as shipped

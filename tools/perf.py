@@ -31,7 +31,7 @@ import numpy as np
 from ffgym.cell import RobotCell
 
 #: the env whose cost over a bare run is measured: the latest id of the first task
-ENV_ID = "ffgym/LinearPath-v2"
+ENV_ID = "ffgym/LinearPath-v3"
 
 
 def _median_time(fn, repeat: int) -> float:

@@ -55,6 +55,7 @@ BLOCKS: dict[str, Block] = {
     "xgboost-ilc-tables": Block("docs/xgboost_ilc.md", papers.xgboost_ilc_tables_block),
     "xgboost-profile": Block("docs/xgboost_ilc.md", papers.xgboost_profile_block),
     "xgboost-orientation": Block("docs/xgboost_ilc.md", papers.xgboost_orientation_block),
+    "xgboost-calibration": Block("docs/xgboost_ilc.md", papers.xgboost_calibration_block),
     "pre-compensation-tables": Block("docs/precomp.md", papers.precomp_tables_block),
     "lange-tables": Block("docs/lange.md", lange.lange_tables_block),
     "lange-order": Block("docs/lange.md", lange.lange_order_block),

@@ -135,13 +135,13 @@ def precomp_tables_block(repo: Repo) -> str:
     return fenced(format_text(repo.load("pre-compensation")))
 
 
-#: the path-profile study of docs/xgboost_ilc.md (``ffgym reproduce xgboost-ilc --json --accel A
-#: --jerk J``; the profile is read from each file): the files of docs/results, ``xgboost-ilc`` =
-#: the tasks as defined
+#: the path-profile study of docs/xgboost_ilc.md (``ffgym reproduce xgboost-ilc --earlier-paths
+#: --json --accel A --jerk J``; the profile is read from each file): the files of docs/results,
+#: ``xgboost-ilc-earlier`` = the paths as ffgym 0.4 defined them
 XGBOOST_PROFILE: tuple[str, ...] = (
     "xgboost-ilc-profile-7.5",
     "xgboost-ilc-profile-10",
-    "xgboost-ilc",
+    "xgboost-ilc-earlier",
     "xgboost-ilc-profile-15",
     "xgboost-ilc-profile-20",
     "xgboost-ilc-circle-12",
@@ -150,15 +150,25 @@ XGBOOST_PROFILE: tuple[str, ...] = (
 
 
 def xgboost_profile_block(repo: Repo) -> str:
-    """Per path profile of the first paper's two tasks: the line's Table 4 from the encoders
-    (before / after), the circle's speed, and the band rows of both tasks (gains, starting
-    points in band)."""
+    """Per path profile of the first paper's two tasks as ffgym 0.4 defined them: the line's
+    Table 4 from the encoders (before / after), the circle's speed, and the band rows of both
+    tasks (gains, starting points in band)."""
+    return _profile_table(
+        repo, XGBOOST_PROFILE, "xgboost-ilc-earlier", "ffgym 0.4's paths", "circle-v2"
+    )
+
+
+def _profile_table(
+    repo: Repo, names: Sequence[str], shipped_name: str, label: str, circle_task: str
+) -> str:
+    """One row per committed ``ffgym reproduce xgboost-ilc`` output of ``names`` (``shipped_name``
+    marked ``label``), after the paper's row."""
     import dataclasses
 
     from ffgym.tasks import get_task
 
     p4 = FIRST_T4["linear"]
-    circle = get_task("circle")
+    circle = get_task(circle_task)
     paper = {b["case"]: b["paper_ratio"] for b in repo.load("xgboost-ilc")["bands"]}
 
     def paper_gain(task: str) -> float:
@@ -173,7 +183,7 @@ def xgboost_profile_block(repo: Repo) -> str:
         f"| {p4['max'][0]:.2f} / {p4['max'][1]:.2f} | {paper_gain('linear'):.2f}x "
         f"| {circle.speed:g} | {paper_gain('circle'):.2f}x | |",
     ]
-    for name in XGBOOST_PROFILE:
+    for name in names:
         d = repo.load(name)
         prof = d["profile"]["circle"]
         band = {b["case"]: b for b in d["bands"]}
@@ -190,7 +200,7 @@ def xgboost_profile_block(repo: Repo) -> str:
         # the circle's attained speed: what the path planner makes of the profile
         motion = dataclasses.replace(circle, **prof).motion(0.001)
         speed = float(motion.sd.max())
-        shipped = " (the tasks)" if name == "xgboost-ilc" else ""
+        shipped = f" ({label})" if name == shipped_name else ""
         lines.append(
             f"| {prof['accel']:g} / {prof['jerk']:g} / {prof['lateral_accel']:g}{shipped} "
             f"| {mean[0]:.2f} / {mean[1]:.2f} | {mx[0]:.2f} / {mx[1]:.2f} | {g('linear')} "
@@ -199,10 +209,22 @@ def xgboost_profile_block(repo: Repo) -> str:
     return "\n".join(lines)
 
 
-#: the "calibrate the starting points instead" runs of docs/xgboost_ilc.md (``ffgym reproduce
-#: xgboost-ilc --json --tool ... [--lateral-accel L]``; the settings are read from each file)
-XGBOOST_TOOL: tuple[str, ...] = (
+#: the profile rule re-applied on the calibrated paths (``ffgym reproduce xgboost-ilc --json
+#: --accel A --jerk J``): ``xgboost-ilc`` = the tasks
+XGBOOST_CALIBRATED_PROFILE: tuple[str, ...] = (
+    "xgboost-ilc-calibrated-profile-12.5",
+    "xgboost-ilc-calibrated-profile-14",
+    "xgboost-ilc-calibrated-profile-15",
     "xgboost-ilc",
+    "xgboost-ilc-calibrated-profile-17.5",
+)
+
+
+#: the "calibrate the starting points instead" runs of docs/xgboost_ilc.md (``ffgym reproduce
+#: xgboost-ilc --earlier-paths --json --tool ... [--lateral-accel L]``; the settings are read
+#: from each file)
+XGBOOST_TOOL: tuple[str, ...] = (
+    "xgboost-ilc-earlier",
     "xgboost-ilc-tool-best-line",
     "xgboost-ilc-tool-best-line-circle-12",
     "xgboost-ilc-tool-best",
@@ -224,7 +246,11 @@ def xgboost_orientation_block(repo: Repo) -> str:
     for path, d in grid["paths"].items():
         b = d["best"]
         rows = (
-            ("tasks' orientation (25, 0)", d["shipped"]["ratio"], d["shipped"]["in"]),
+            (
+                f"paths' orientation ({d['shipped']['tilt']:g}, {d['shipped']['pitch']:g})",
+                d["shipped"]["ratio"],
+                d["shipped"]["in"],
+            ),
             (f"smallest over {d['reachable']} orientations", d["min"], None),
             (f"largest over {d['reachable']} orientations", d["max"], None),
             (f"best: ({b['tilt']:g}, {b['pitch']:g})", b["ratio"], b["in"]),
@@ -232,8 +258,17 @@ def xgboost_orientation_block(repo: Repo) -> str:
         for label, ratio, n_in in rows:
             cells = " | ".join(f"{x:.2f}" for x in ratio)
             lines.append(f"| {path}, {label} | {cells} | {'' if n_in is None else n_in} |")
-    lines += [
-        "",
+    earlier = repo.load("xgboost-ilc-earlier")["profile"]["circle"]["lateral_accel"]
+    lines += ["", *_first_rows(repo, [(n, None) for n in XGBOOST_TOOL], earlier)]
+    return "\n".join(lines)
+
+
+def _first_rows(repo: Repo, runs: list[tuple[str, str | None]], lateral: float) -> list[str]:
+    """A table of the first paper's band rows, one row per committed ``ffgym reproduce
+    xgboost-ilc`` output (``runs``: file, label; None: its options), with the other two
+    papers' rows as committed added up; ``lateral``: the circle's lateral acceleration the
+    options are relative to."""
+    lines = [
         "| `ffgym reproduce xgboost-ilc` | gain rows in band (of 8) | starting points in band "
         "(of 12) | line gain | circle gain | torque residual reduction J4 / J5 (%) "
         "| all three papers: gain rows (of 17), starting points (of 13) |",
@@ -244,14 +279,15 @@ def xgboost_orientation_block(repo: Repo) -> str:
     other_gains = sum(x["ok"] for x in others if "standard path rms" not in x["case"])
     other_starts = sum(x["ok"] for x in others if "standard path rms" in x["case"])
     n_gains = sum("standard path rms" not in x["case"] for x in others)
-    shipped_lat = repo.load("xgboost-ilc")["profile"]["circle"]["lateral_accel"]
-    for name in XGBOOST_TOOL:
+    for name, label in runs:
         d = repo.load(name)
         band = {x["case"]: x for x in d["bands"]}
         args = " ".join(f"`--tool {t}={a:g},{b:g}`" for t, (a, b) in d.get("tool", {}).items())
         lat = d["profile"]["circle"]["lateral_accel"]
-        if lat != shipped_lat:
+        if lat != lateral:
             args += f" `--lateral-accel {lat:g}`"
+        if label is None:
+            label = args or "(ffgym 0.4's paths)"
 
         def g(case: str, fmt: str = "{:.2f}x") -> str:
             x = band[case]
@@ -260,7 +296,7 @@ def xgboost_orientation_block(repo: Repo) -> str:
         gains = [x for c, x in band.items() if "nominal-ff" not in c]
         starts = [x for c, x in band.items() if "nominal-ff" in c]
         lines.append(
-            f"| {args or '(the tasks)'} | {sum(x['ok'] for x in gains)} "
+            f"| {label} | {sum(x['ok'] for x in gains)} "
             f"| {sum(x['ok'] for x in starts)} "
             f"| {g('first, linear, RMS-over-joints RMSE ratio')} "
             f"| {g('first, circle, RMS-over-joints RMSE ratio')} "
@@ -269,7 +305,48 @@ def xgboost_orientation_block(repo: Repo) -> str:
             f"| {sum(x['ok'] for x in gains) + other_gains} of {len(gains) + n_gains}, "
             f"{sum(x['ok'] for x in starts) + other_starts} of {len(starts) + len(others) - n_gains} |"
         )
-    return "\n".join(lines)
+    return lines
+
+
+def xgboost_calibration_block(repo: Repo) -> str:
+    """The first paper's circle over speed and place (the placement sweep: per lateral
+    acceleration its best centre), the line's best orientation on the calibrated profile, then
+    the band rows before and after the calibration."""
+    place = repo.load("xgboost-ilc-placement")
+    joints = " | ".join(f"J{j}" for j in range(1, 7))
+    lines = [
+        f"| circle: lateral accel (m/s^2) / speed (m/s) | best centre x, z (m) | {joints} "
+        "| in the window |",
+        "|---|---|" + "---|" * 7,
+    ]
+    pick = place["pick"]
+    for a, b in place["best_per_lateral_accel"].items():
+        v = (float(a) * place["radius_m"]) ** 0.5
+        mark = " (the pick)" if pick is not None and b == pick else ""
+        cells = " | ".join(f"{x:.2f}" for x in b["ratio"])
+        lines.append(
+            f"| {float(a):g} / {v:.2f}{mark} | {b['x']:.2f}, {b['z']:.2f} | {cells} | {b['in']} |"
+        )
+    line = repo.load("xgboost-ilc-orientations-calibrated")["paths"]["linear"]
+    mine, best = line["shipped"], line["best"]
+    lines += [
+        "",
+        f"| line, on the calibrated profile: orientation | {joints} | in the window |",
+        "|---|" + "---|" * 7,
+    ]
+    for label, p in (
+        (f"the line's ({mine['tilt']:g}, {mine['pitch']:g})", mine),
+        (f"best of {line['reachable']}: ({best['tilt']:g}, {best['pitch']:g})", best),
+    ):
+        cells = " | ".join(f"{x:.2f}" for x in p["ratio"])
+        lines.append(f"| {label} | {cells} | {p['in']} |")
+    earlier = repo.load("xgboost-ilc-earlier")["profile"]["circle"]["lateral_accel"]
+    rows: list[tuple[str, str | None]] = [
+        ("xgboost-ilc-earlier", "ffgym 0.4's paths"),
+        ("xgboost-ilc", "the paths (ffgym 0.5)"),
+    ]
+    profile = _profile_table(repo, XGBOOST_CALIBRATED_PROFILE, "xgboost-ilc", "the tasks", "circle")
+    return "\n".join([profile, "", *lines, "", *_first_rows(repo, rows, earlier)])
 
 
 def _in_band(bands: list[dict[str, Any]]) -> tuple[tuple[int, int], tuple[int, int]]:

@@ -3,16 +3,17 @@
 ==========================  ===================================  =====================================
 id                          class                                defaults
 ==========================  ===================================  =====================================
-``ffgym/LinearPath-v2``     :class:`PathTuningEnv`               task ``linear``, ``vff-poly``
-``ffgym/CircularPath-v2``   :class:`PathTuningEnv`               task ``circle``, ``vff-poly``
-``ffgym/PathTuning-v2``     :class:`PathTuningEnv`               any task or list, ``bspline``
-``ffgym/PathTuningILC-v2``  :class:`PathTuningILCEnv`            K = 5 trials per episode, ``bspline``
+``ffgym/LinearPath-v3``     :class:`PathTuningEnv`               task ``linear``, ``vff-poly``
+``ffgym/CircularPath-v3``   :class:`PathTuningEnv`               task ``circle``, ``vff-poly``
+``ffgym/PathTuning-v3``     :class:`PathTuningEnv`               any task or list, ``bspline``
+``ffgym/PathTuningILC-v3``  :class:`PathTuningILCEnv`            K = 5 trials per episode, ``bspline``
 ==========================  ===================================  =====================================
 
-v1 and v2 reward the measured objective (``reward_source="true"`` on request); v2 runs the first
-paper's paths on their Table-4 path profile, v1 and v0 on the earlier one (``linear-a10``,
-``circle-a10``); every ``-v1`` and ``-v0`` id is still registered and behaves as released (v0:
-reward of the true motion): see the classes' version history.
+v1, v2 and v3 reward the measured objective (``reward_source="true"`` on request); v3 runs the
+first paper's paths as calibrated in ffgym 0.5, v2 as ffgym 0.4 defined them (``linear-v2``,
+``circle-v2``: their Table-4 path profile), v1 and v0 on the earlier profile (``linear-a10``,
+``circle-a10``); every earlier id is still registered and behaves as released (v0: reward of
+the true motion): see the classes' version history.
 """
 
 from __future__ import annotations

@@ -20,8 +20,8 @@ ERROR_CLIP_MRAD = 1000.0
 class PathTuningILCEnv(PathTuningEnv):
     """Learn an update law: ``n_trials`` executions of the same path per episode.
 
-    Ids ``ffgym/PathTuningILC-v2``, ``-v1`` and ``-v0``. Same action, reward (per
-    trial; ``reward_source``: measured by default in v1 and v2, true in v0), info, arguments and noise
+    Ids ``ffgym/PathTuningILC-v3``, ``-v2``, ``-v1`` and ``-v0``. Same action, reward (per
+    trial; ``reward_source``: measured by default in v1-v3, true in v0), info, arguments and noise
     rules as :class:`~ffgym.envs.path_tuning.PathTuningEnv` (see there), plus ``n_trials`` (K,
     default 5) and ``n_profile`` (P, default 16 samples per joint of the error profile);
     ``info["trial"]`` counts the trials of the episode.
@@ -58,8 +58,9 @@ class PathTuningILCEnv(PathTuningEnv):
     over the whole run before the benchmark rules (measured, over the motion, since); reward
     of the true motion. v1: reward of the measurements by default and both metric sets in
     ``info``, as :class:`~ffgym.envs.path_tuning.PathTuningEnv` v1; the observation is
-    unchanged (it was measured already). v2: v1 with the default task ``linear`` on its
-    Table-4 path profile (v0/v1: ``linear-a10``), as PathTuningEnv v2.
+    unchanged (it was measured already). v2: v1 with the default task on its Table-4 path
+    profile (``linear-v2``; v0/v1: ``linear-a10``), as PathTuningEnv v2. v3: the default task
+    ``linear`` as calibrated in ffgym 0.5, as PathTuningEnv v3.
     """
 
     def __init__(

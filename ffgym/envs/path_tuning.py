@@ -36,7 +36,7 @@ _BLANK = (480, 640, 3)
 
 #: where the reward comes from: the measurements (the harness's score of a trial) or the truth
 REWARD_SOURCES = ("measured", "true")
-#: reward and ``info`` behaviours of the ids (``-v0``; ``-v1`` and ``-v2``): see the class
+#: reward and ``info`` behaviours of the ids (``-v0``; ``-v1``, ``-v2`` and ``-v3``): see the class
 #: docstring's version history
 VERSIONS = (0, 1)
 
@@ -44,9 +44,10 @@ VERSIONS = (0, 1)
 class PathTuningEnv(gym.Env):
     """Tune the feedforward of an industrial robot for one execution of a Cartesian path.
 
-    Ids: ``ffgym/PathTuning-v2`` (any task; default ``linear``), ``ffgym/LinearPath-v2``
-    (``task="linear"``, ``parametrization="vff-poly"``), ``ffgym/CircularPath-v2``
-    (``task="circle"``, ``parametrization="vff-poly"``), and their ``-v1`` and ``-v0`` versions
+    Ids: ``ffgym/PathTuning-v3`` (any task; default ``linear``), ``ffgym/LinearPath-v3``
+    (``task="linear"``, ``parametrization="vff-poly"``), ``ffgym/CircularPath-v3``
+    (``task="circle"``, ``parametrization="vff-poly"``), and their ``-v2``, ``-v1`` and ``-v0``
+    versions
     (see *Version history*).
     Variants are keyword arguments, never copied classes.
 
@@ -135,10 +136,12 @@ class PathTuningEnv(gym.Env):
     ``info``. v1: reward of the measurements by default (``reward_source``), ``info`` carries
     both metric sets (``metrics``, ``measured_metrics``), ``tracker``; ``task_file`` (accepted
     by both versions). v2: v1 on the first paper's paths with the path profile of its Table 4
-    (``linear``, ``circle``: 12.5 m/s^2, 125 m/s^3); the v0 and v1 ids keep the earlier
-    profile (``linear-a10``, ``circle-a10``: 10 m/s^2, 100 m/s^3), so their results stay
-    what they were. The class's ``version`` argument (0 or 1) is the reward and ``info``
-    behaviour; the v2 ids pass 1.
+    (12.5 m/s^2, 125 m/s^3); the v0 and v1 ids keep the earlier profile (``linear-a10``,
+    ``circle-a10``: 10 m/s^2, 100 m/s^3), so their results stay what they were. v3: v2 on
+    those paths as calibrated in ffgym 0.5 (``linear``: the tool orientation; both: 16 m/s^2,
+    160 m/s^3; ``circle``: its speed and place); the v2 ids keep the ffgym 0.4 definitions
+    (``linear-v2``, ``circle-v2``). The class's ``version`` argument (0 or 1) is the reward
+    and ``info`` behaviour; the v2 and v3 ids pass 1.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}

@@ -11,7 +11,7 @@ from ffgym.cell import RobotCell
 from ffgym.envs.path_tuning import PathTuningEnv
 
 
-def measure_env_overhead(n: int = 20, env_id: str = "ffgym/LinearPath-v2") -> dict[str, float]:
+def measure_env_overhead(n: int = 20, env_id: str = "ffgym/LinearPath-v3") -> dict[str, float]:
     """Time ``n`` env steps (reset + step with the zero action) against ``n`` bare
     ``RobotCell.run("standard")`` calls of the same task.
 

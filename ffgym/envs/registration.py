@@ -8,7 +8,8 @@ _ILC = "ffgym.envs.ilc:PathTuningILCEnv"
 #: env id -> (entry point, default kwargs). Variants are keyword arguments, not copied classes.
 #: ``version`` selects the behaviour of an id (the class docstrings' version history): the
 #: ``-v0`` ids keep the reward of the true motion and their flat ``info``; ``-v2`` is ``-v1``
-#: on the first paper's paths with their Table-4 path profile.
+#: on the first paper's paths with their Table-4 path profile; ``-v3`` is ``-v2`` on those
+#: paths as calibrated in ffgym 0.5 (the line's tool orientation, the circle's speed and place).
 ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     # v0/v1 keep the first paper's paths on their earlier profile (``linear-a10``, ``circle-a10``)
     "ffgym/LinearPath-v0": (
@@ -31,18 +32,30 @@ ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     ),
     "ffgym/PathTuning-v1": (_PATH, {"task": "linear-a10", "version": 1}),
     "ffgym/PathTuningILC-v1": (_ILC, {"task": "linear-a10", "version": 1}),
-    # v2: the v1 envs on the first paper's paths with their Table-4 profile (``linear``, ``circle``)
-    "ffgym/LinearPath-v2": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 1}),
+    # v2: the v1 envs on the first paper's paths with their Table-4 profile, as ffgym 0.4
+    # defined them (``linear-v2``, ``circle-v2``)
+    "ffgym/LinearPath-v2": (
+        _PATH,
+        {"task": "linear-v2", "parametrization": "vff-poly", "version": 1},
+    ),
     "ffgym/CircularPath-v2": (
+        _PATH,
+        {"task": "circle-v2", "parametrization": "vff-poly", "version": 1},
+    ),
+    "ffgym/PathTuning-v2": (_PATH, {"task": "linear-v2", "version": 1}),
+    "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear-v2", "version": 1}),
+    # v3: the v2 envs on the first paper's paths as calibrated in ffgym 0.5 (``linear``, ``circle``)
+    "ffgym/LinearPath-v3": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 1}),
+    "ffgym/CircularPath-v3": (
         _PATH,
         {"task": "circle", "parametrization": "vff-poly", "version": 1},
     ),
-    "ffgym/PathTuning-v2": (_PATH, {"task": "linear", "version": 1}),
-    "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear", "version": 1}),
+    "ffgym/PathTuning-v3": (_PATH, {"task": "linear", "version": 1}),
+    "ffgym/PathTuningILC-v3": (_ILC, {"task": "linear", "version": 1}),
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 #: the newest version of every id
-LATEST_IDS: tuple[str, ...] = tuple(i for i in ENV_IDS if i.endswith("-v2"))
+LATEST_IDS: tuple[str, ...] = tuple(i for i in ENV_IDS if i.endswith("-v3"))
 
 
 def register_envs() -> None:

@@ -11,9 +11,11 @@ as they were before ffgym 0.4 (full speed, ``krc1-vff``) as ``lange-path*-vff``.
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
+from ffgym.config import tool_rotation
 from ffgym.errors import TaskError
 from ffgym.tasks.geometry import Path, chain, circle, line, polyline
 from ffgym.tasks.task import Task
@@ -40,14 +42,29 @@ PERIODS = 3
 PERIODIC_MEASURE = (1.0 / PERIODS, 1.0 - 1.0 / PERIODS)
 
 
-#: the first paper's path acceleration (m/s^2) and jerk (m/s^3), one pair for its line and its
-#: circle (one robot, one controller). The paper gives length, radius and the 1.5 m/s speed,
-#: not these: they are set so that the line's Cartesian maximum before optimisation (nominal
-#: feedforward, encoder view, reference draw) is its Table 4's 2.36 mm, an error the paper says
-#: "mainly originates from the tracking deviation in the start and end segments"
-#: (docs/xgboost_ilc.md, "The path profile"; earlier versions ran both on the defaults 10 and
-#: 100, kept as the tasks ``linear-a10`` and ``circle-a10``)
-FIRST_ACCEL, FIRST_JERK = 12.5, 125.0
+#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs; the tasks ``linear-v2`` and
+#: ``circle-v2``): the path profile set from its Table 4 at the robot's tool orientation, the
+#: circle at (0.9, 0, 0.7) at the programmed 1.5 m/s (lateral acceleration 25 m/s^2)
+EARLIER_FIRST_ACCEL, EARLIER_FIRST_JERK = 12.5, 125.0
+
+#: the first paper's unknowns, calibrated to its numbers (docs/xgboost_ilc.md, "Calibrated in
+#: ffgym 0.5"); the paper gives the line's length, the circle's radius and the 1.5 m/s speed:
+#: - the line's tool orientation (tilt about world x, pitch about world y, deg,
+#:   :func:`~ffgym.config.tool_rotation`): the orientation of the grid that brings the most of the
+#:   line's six starting points (nominal-feedforward joint RMSE / Table 3's) into the window
+#:   (``python -m ffgym.benchmarks.experiments.orientation``);
+#: - the path acceleration (m/s^2) and jerk (m/s^3), one pair for both paths (one robot, one
+#:   controller): the line's Cartesian maximum before optimisation (nominal feedforward, encoder
+#:   view, reference draw) is its Table 4's 2.36 mm, an error the paper says "mainly originates
+#:   from the tracking deviation in the start and end segments";
+#: - the circle's lateral acceleration (m/s^2, its speed) and centre (m): the fastest circle of
+#:   the grid at which all six of its starting points can be in the window (the paper's circle
+#:   "has fewer high-speed segments on the joint side" than its line), placed where the most
+#:   are (``python -m ffgym.benchmarks.experiments.placement``)
+FIRST_LINE_TOOL = (-20.0, -25.0)
+FIRST_ACCEL, FIRST_JERK = 16.0, 160.0
+FIRST_CIRCLE_LATERAL = 15.0
+FIRST_CIRCLE_CENTER = (0.8, 0.0, 0.7)
 
 
 #: the second paper's paths run at this fraction of the profile we first gave them (1.2 and
@@ -96,35 +113,58 @@ _LANGE_EARLIER = (
     ),
 )
 
+#: the first paper's paths as ffgym 0.4 ran them (what the ``-v2`` envs keep)
+_FIRST_EARLIER = (
+    Task(
+        "linear-v2",
+        line((1.0, -0.7, 0.6), (1.0, 0.7, 0.6)),
+        speed=1.5,
+        accel=EARLIER_FIRST_ACCEL,
+        jerk=EARLIER_FIRST_JERK,
+        kind="line",
+        size=1.4,
+        plane="horizontal",
+        description="line 1400 mm at 1.5 m/s (ffgym 0.4)",
+        source="paper 1, Sec. 5",
+        robot="ffr14",
+    ),
+    Task(
+        "circle-v2",
+        circle((0.9, 0.0, 0.7), 0.1),
+        speed=1.5,
+        accel=EARLIER_FIRST_ACCEL,
+        jerk=EARLIER_FIRST_JERK,
+        kind="circle",
+        size=0.2,
+        plane="horizontal",
+        description="circle r = 100 mm at 1.5 m/s (ffgym 0.4)",
+        source="paper 1, Sec. 5",
+        robot="ffr14",
+    ),
+)
+
 TASKS: dict[str, Task] = {
     t.name: t
     for t in [
-        Task(
-            "linear",
-            line((1.0, -0.7, 0.6), (1.0, 0.7, 0.6)),
-            speed=1.5,
+        dataclasses.replace(
+            _FIRST_EARLIER[0],
+            name="linear",
             accel=FIRST_ACCEL,
             jerk=FIRST_JERK,
-            kind="line",
-            size=1.4,
-            plane="horizontal",
+            rotation=tool_rotation(*FIRST_LINE_TOOL),
             description="line 1400 mm at 1.5 m/s",
-            source="paper 1, Sec. 5",
-            robot="ffr14",
         ),
-        Task(
-            "circle",
-            circle((0.9, 0.0, 0.7), 0.1),
-            speed=1.5,
+        dataclasses.replace(
+            _FIRST_EARLIER[1],
+            name="circle",
+            path=circle(FIRST_CIRCLE_CENTER, 0.1),
             accel=FIRST_ACCEL,
             jerk=FIRST_JERK,
-            kind="circle",
-            size=0.2,
-            plane="horizontal",
-            description="circle r = 100 mm at 1.5 m/s",
-            source="paper 1, Sec. 5",
-            robot="ffr14",
+            lateral_accel=FIRST_CIRCLE_LATERAL,
+            description="circle r = 100 mm, 1.5 m/s programmed (the curve at "
+            f"{FIRST_CIRCLE_LATERAL:g} m/s^2 lateral: {math.sqrt(FIRST_CIRCLE_LATERAL * 0.1):.2f} m/s)",
         ),
+        *_FIRST_EARLIER,
         Task(
             "circle-h40-0.6",
             _periodic(circle((1.0, 0.0, 0.55), 0.2)),
@@ -191,20 +231,26 @@ TASKS.update(
 )
 
 #: the first paper's paths on the profile they had before it was set from the paper's Table 4
-#: (the task defaults): what results written before ran, and what the -v0/-v1 env ids keep
+#: (the task defaults), otherwise as ffgym 0.4 ran them: what results written before ran, and
+#: what the -v0/-v1 env ids keep
 EARLIER_PROFILE: tuple[str, ...] = ("linear", "circle")
 TASKS.update(
     {
         f"{n}-a10": dataclasses.replace(
-            TASKS[n],
+            TASKS[f"{n}-v2"],
             name=f"{n}-a10",
             accel=10.0,
             jerk=100.0,
-            description=f"{TASKS[n].description} (earlier profile: 10 m/s^2, 100 m/s^3)",
+            description=(
+                f"{TASKS[n + '-v2'].description.removesuffix(' (ffgym 0.4)')}"
+                " (earlier profile: 10 m/s^2, 100 m/s^3)"
+            ),
         )
         for n in EARLIER_PROFILE
     }
 )
+#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs)
+EARLIER_FIRST: tuple[str, ...] = tuple(t.name for t in _FIRST_EARLIER)
 
 
 #: the second paper's paths as they were before ffgym 0.4: the profile above at full scale on

@@ -1,12 +1,15 @@
 """The first paper's starting points over tool orientations (issue 20).
 
     python -m ffgym.benchmarks.experiments.orientation [--step 15] [--limit 60] [--json]
+        [--earlier-paths]
 
-The paper gives neither path's tool orientation; the tasks use the robot's (``ffr14``: pointing
-down, tilted 25 deg about world x). For each path (``linear``, ``circle``) and each
+The paper gives neither path's tool orientation; the circle uses the robot's (``ffr14``:
+pointing down, tilted 25 deg about world x), the line since ffgym 0.5 the one this sweep
+picks (``FIRST_LINE_TOOL``; ``--earlier-paths``: the paths as ffgym 0.4 defined them, both on
+the robot's). For each path (``linear``, ``circle``) and each
 orientation of a grid (tilt about world x and pitch about world y from pointing down,
 :func:`ffgym.config.tool_rotation`, every ``--step`` deg within +-``--limit``, plus the
-shipped 25, 0), one run of the nominal model feedforward on ``ffgym reproduce xgboost-ilc``'s
+shipped one), one run of the nominal model feedforward on ``ffgym reproduce xgboost-ilc``'s
 plant (scenario ``default``, the reference draw, its evaluation noise seed) gives the joint
 RMSE at the encoders; divided by Table 3's pre-optimization RMSE it is the band table's
 starting point (window 0.5-2, :func:`ffgym.benchmarks.experiments.bands.level_band`).
@@ -36,53 +39,82 @@ from ffgym.cell import RobotCell
 from ffgym.config import tool_rotation
 from ffgym.errors import TaskError
 from ffgym.metrics import all_metrics
-from ffgym.tasks import get_task
+from ffgym.tasks import Task, get_task
+from ffgym.tasks.catalogue import FIRST_LINE_TOOL
 from ffgym.trials import Refusal, Seeds, evaluate, measured_run
 
-SHIPPED = (25.0, 0.0)
+#: the robot's tool orientation (ffr14's tilt), the circle's
+ROBOT_TOOL = (25.0, 0.0)
 
 
-def starting_points(path: str, tilt: float, pitch: float, seed: int = 0) -> list[float]:
+def shipped(path: str, earlier: bool = False) -> tuple[float, float]:
+    """The tool orientation (tilt, pitch, deg) ``path`` runs with."""
+    return FIRST_LINE_TOOL if path == "linear" and not earlier else ROBOT_TOOL
+
+
+def first_task(path: str, earlier: bool = False) -> Task:
+    """The first paper's ``path`` (``linear`` or ``circle``), as ffgym 0.4 defined it if
+    ``earlier``."""
+    return get_task(f"{path}-v2" if earlier else path)
+
+
+def starting_points(
+    path: str | Task, tilt: float, pitch: float, seed: int = 0, earlier: bool = False
+) -> list[float]:
     """Nominal-feedforward joint RMSE at the encoders / Table 3's, one run (the reproduce's
-    evaluation noise seed for ``path``)."""
-    task = dataclasses.replace(get_task(path), rotation=tool_rotation(tilt, pitch))
+    evaluation noise seed for the path); ``path``: ``linear`` or ``circle``, or a variant of
+    one of them (its name with a suffix)."""
+    base = first_task(path, earlier) if isinstance(path, str) else path
+    name = next(n for n in TASKS if base.name.startswith(n))
+    task = dataclasses.replace(base, rotation=tool_rotation(tilt, pitch))
     cell = RobotCell.make(task, "default")
-    rec = evaluate(cell, "model", Seeds(seed).eval(TASKS.index(path)))
+    rec = evaluate(cell, "model", Seeds(seed).eval(TASKS.index(name)))
     if isinstance(rec, Refusal):
-        raise RuntimeError(f"{path} at tilt {tilt}, pitch {pitch}: refused: {rec.reason}")
+        raise RuntimeError(f"{task.name} at tilt {tilt}, pitch {pitch}: refused: {rec.reason}")
     rmse = all_metrics(measured_run(rec, cell))["joint_rmse_mrad"]
-    return [float(r / p) for r, p in zip(rmse, FIRST_T3[path][0], strict=True)]
+    return [float(r / p) for r, p in zip(rmse, FIRST_T3[name][0], strict=True)]
 
 
-def _in_window(ratios: list[float]) -> int:
+def in_window(ratios: list[float]) -> int:
     return sum(level_band("", 1.0, r)["ok"] for r in ratios)
 
 
-def sweep(step: float = 15.0, limit: float = 60.0, quiet: bool = False) -> dict[str, Any]:
+def best_point(points: list[dict[str, Any]]) -> dict[str, Any]:
+    """The calibration rule: the point with the most starting points in the window; ties, the
+    smallest sum of |log ratio| (the nearest to the paper's on the whole)."""
+    ok = [p for p in points if p["ratio"] is not None]
+    return max(ok, key=lambda p: (p["in"], -float(np.sum(np.abs(np.log(p["ratio"]))))))
+
+
+def sweep(
+    step: float = 15.0, limit: float = 60.0, quiet: bool = False, earlier: bool = False
+) -> dict[str, Any]:
     axis = np.arange(-limit, limit + 1e-9, step)
-    grid = [(float(a), float(b)) for a in axis for b in axis]
-    if SHIPPED not in grid:
-        grid.append(SHIPPED)
+    base = [(float(a), float(b)) for a in axis for b in axis]
     out: dict[str, Any] = {"step_deg": step, "limit_deg": limit, "paths": {}}
-    with tqdm(total=len(TASKS) * len(grid), desc="orientations", disable=quiet) as bar:
+    if earlier:
+        out["paths_defined"] = "earlier"
+    with tqdm(total=len(TASKS) * (len(base) + 1), desc="orientations", disable=quiet) as bar:
         for path in TASKS:
+            own = shipped(path, earlier)
+            grid = base if own in base else [*base, own]
             points: list[dict[str, Any]] = []
             for tilt, pitch in grid:
                 try:
-                    r = starting_points(path, tilt, pitch)
+                    r = starting_points(path, tilt, pitch, earlier=earlier)
                 except TaskError as e:  # a joint's position or speed limit at this orientation
                     points.append({"tilt": tilt, "pitch": pitch, "ratio": None, "error": str(e)})
                 else:
-                    points.append({"tilt": tilt, "pitch": pitch, "ratio": r, "in": _in_window(r)})
+                    points.append({"tilt": tilt, "pitch": pitch, "ratio": r, "in": in_window(r)})
                 bar.update()
             ok = [p for p in points if p["ratio"] is not None]
-            best = max(ok, key=lambda p: (p["in"], -float(np.sum(np.abs(np.log(p["ratio"]))))))
+            best = best_point(points)
             ratios = np.array([p["ratio"] for p in ok])
-            shipped = next(p for p in points if (p["tilt"], p["pitch"]) == SHIPPED)
+            mine = next(p for p in points if (p["tilt"], p["pitch"]) == own)
             out["paths"][path] = {
                 "min": ratios.min(axis=0).tolist(),
                 "max": ratios.max(axis=0).tolist(),
-                "shipped": shipped,
+                "shipped": mine,
                 "best": best,
                 "reachable": len(ok),
                 "points": points,
@@ -96,12 +128,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--limit", type=float, default=60.0, help="grid half-width, deg (60)")
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--earlier-paths", action="store_true", help="the paths as ffgym 0.4 defined them"
+    )
     args = ap.parse_args(argv)
     if not (0 < args.step <= args.limit <= 90):
         print("orientation: need 0 < --step <= --limit <= 90", file=sys.stderr)
         return 2
     warnings.simplefilter("ignore")  # the ffr14 plant's stale-cache notes are not results
-    r = sweep(args.step, args.limit, args.quiet)
+    r = sweep(args.step, args.limit, args.quiet, args.earlier_paths)
     if args.json:
         print(json.dumps(r, indent=1))
         return 0

@@ -111,6 +111,7 @@ def reproduce(
     plant_seed: int | None = None,
     profile: Mapping[str, float] | None = None,
     tool: Mapping[str, tuple[float, float]] | None = None,
+    earlier: bool = False,
 ) -> dict[str, Any]:
     """Tables 2-4 on both tasks; ``robot`` None: the tasks' own robot (``Task.robot``,
     ``ffr14``); ``on_task`` is called after each task (progress); ``profile``: ``accel``
@@ -118,7 +119,8 @@ def reproduce(
     paths (``--accel``/``--jerk``/``--lateral-accel``, a sensitivity study; None: the tasks as
     defined); ``tool``: per path, the tool orientation (tilt about world x, pitch about world
     y, degrees, :func:`~ffgym.config.tool_rotation`; ``--tool``, a sensitivity study; a path
-    not named keeps its robot's)."""
+    not named keeps its task's); ``earlier``: the paths as ffgym 0.4 defined them
+    (``linear-v2``, ``circle-v2``; ``--earlier-paths``), what the studies before ran on."""
     robot = robot or get_task(TASKS[0]).robot
     prof = dict(profile or {})
     tools = dict(tool or {})
@@ -135,10 +137,11 @@ def reproduce(
             lateral_accel=prof.get("lateral_accel", k.lateral_accel),
             rotation=tool_rotation(*tools[t]) if t in tools else k.rotation,
         )
-        for t, k in ((t, get_task(t)) for t in TASKS)
+        for t, k in ((t, get_task(f"{t}-v2" if earlier else t)) for t in TASKS)
     }
     out: dict[str, Any] = {
         "robot": robot,
+        **({"paths": "earlier"} if earlier else {}),
         "plant_seed": plant_seed,
         "profile": {
             t: {"accel": k.accel, "jerk": k.jerk, "lateral_accel": k.lateral_accel}
@@ -382,14 +385,14 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         metavar="M/S2",
         help="path acceleration limit of both paths, m/s^2 (a sensitivity study; default: the "
-        "tasks' own, 12.5)",
+        "tasks' own, 16)",
     )
     ap.add_argument(
         "--jerk",
         type=positive_float,
         default=None,
         metavar="M/S3",
-        help="path jerk limit of both paths, m/s^3 (default: the tasks' own, 125)",
+        help="path jerk limit of both paths, m/s^3 (default: the tasks' own, 160)",
     )
     ap.add_argument(
         "--lateral-accel",
@@ -397,7 +400,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=None,
         metavar="M/S2",
         help="curves are slowed to this lateral acceleration, m/s^2 (the circle's speed; "
-        "default: the tasks' own, 25)",
+        "default: the tasks' own: the circle's 14)",
     )
     ap.add_argument(
         "--tool",
@@ -407,7 +410,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         metavar="PATH=TILT,PITCH",
         help="the tool orientation of one path (linear or circle): tilted TILT deg about world "
         "x and PITCH deg about world y from pointing down (repeatable; a sensitivity study; "
-        "default: the robot's, 25,0)",
+        "default: the task's: linear -20,-25, circle the robot's 25,0)",
+    )
+    ap.add_argument(
+        "--earlier-paths",
+        action="store_true",
+        help="run the paths as ffgym 0.4 defined them (linear-v2, circle-v2: profile 12.5 m/s^2 "
+        "and 125 m/s^3, the robot's tool orientation, the circle at 1.5 m/s)",
     )
     add_quiet(ap)
     args = ap.parse_args(list(argv) if argv is not None else None)
@@ -432,6 +441,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                 if v is not None
             },
             tool=dict(args.tool),
+            earlier=args.earlier_paths,
         )
     print(json.dumps(r, indent=1) if args.json else format_tables(r))
     return 0
