@@ -104,9 +104,9 @@ SPEC_FIGURES = frozenset(
     {
         "14 kg", "1400 mm", "1.5 m/s", "1.48 m", "0.25 ms", "1 ms", "4 ms", "12 ms", "150 s",
         "10-12 Hz", "15-18 1/s", "10 kg", "210 kg", "0.4 m", "80 %", "10 %", "95 %", "150 Hz",
-        # the first paper's path profile (m/s^2, m/s^3), now and before; its circle's radius and
+        # the first paper's path profile (m/s^2, m/s^3), now (0.5), in 0.4 and before; its circle's radius and
         # the Table 4 value the profile is set from
-        "12.5 m/s", "125 m/s", "10 m/s", "100 m/s", "100 mm", "2.36 mm",
+        "16 m/s", "160 m/s", "12.5 m/s", "125 m/s", "10 m/s", "100 m/s", "100 mm", "2.36 mm",
     }
 )  # fmt: skip
 _FIGURE = re.compile(
