@@ -27,7 +27,8 @@ from ffgym.errors import ConfigError, ResultsError
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "leaderboard" / "results" / "smoke"
 CHECK = ROOT / "leaderboard" / "check-smoke.json"
-N_ENTRIES = 8  # 4 tuners x (train + circle)
+N_ENTRIES = 7  # 4 tuners x (train + circle), less `none` on its own line: without feedforward
+# the calibrated line trips the wrist's following-error limit, a faulted evaluation
 CMA = ("cma-es on linear/train", "cma-es on linear/circle")
 
 Edit = Callable[[dict[str, Any]], None]
@@ -180,10 +181,13 @@ def test_entries_absent_from_the_run_fail_unless_allowed(
     p = _bench_check(capsys, copy, *run)
     assert p.returncode == 1, p.stdout + p.stderr
     assert len(_lines(p.stdout, "MISSING")) == 2
-    assert "6 of 8 entries compared, 2 failed: 2 missing" in p.stdout
+    assert f"{N_ENTRIES - 2} of {N_ENTRIES} entries compared, 2 failed: 2 missing" in p.stdout
     p = _bench_check(capsys, copy, *run, "--allow-missing")
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "6 of 8 entries compared (2 missing, allowed by --allow-missing), 0 failed" in p.stdout
+    assert (
+        f"{N_ENTRIES - 2} of {N_ENTRIES} entries compared (2 missing, allowed by --allow-missing), "
+        "0 failed" in p.stdout
+    )
 
 
 def test_fewer_seeds_than_committed_are_missing(copy: Path) -> None:
@@ -308,7 +312,7 @@ def test_the_summary_counts_each_kind(copy: Path) -> None:
 
     _edit(copy, "cma-es", train_refused_circle_faulted)
     out = gate(results.load_results([copy]), CHECK)
-    assert out.summary("F") == "check F: 8 of 8 entries compared, 2 failed: 1 refused, 1 faulted"
+    assert out.summary("F") == "check F: 7 of 7 entries compared, 2 failed: 1 refused, 1 faulted"
     assert not out.ok
 
 

@@ -62,9 +62,15 @@ def test_smoke_output(smoke: tuple[Path, subprocess.CompletedProcess]) -> None:
     assert len(summary) == 16  # 8 jobs x (train + held-out circle)
     assert set(summary.condition) == {"train", "circle"}
     by = summary.groupby("tuner")
-    # standard vs standard on the same noise is exactly no change; no feedforward is far worse
+    # standard vs standard on the same noise is exactly no change; no feedforward is far worse:
+    # on the circle its error is several times the standard's, on the line (its wrist moves
+    # fast with the calibrated tool orientation) it trips the following-error limit, which
+    # scores as the fault score
     assert (by.get_group("standard").imp_rmse == 0.0).all()
-    assert (by.get_group("none").imp_rmse < -100).all()
+    none = by.get_group("none")
+    assert (none[none.condition == "circle"].imp_rmse < -100).all()
+    line = none[none.condition == "train"]
+    assert (line.imp_rmse == -100.0).all() and line.fault.str.contains("following error").all()
     trials = pd.read_csv(out / "trials.csv")
     train = summary[summary.condition == "train"].set_index("job_id")
     for tuner in ("random-search", "cma-es"):
@@ -194,7 +200,7 @@ def test_report_and_check(
         str(check),
     )
     assert p.returncode == 0, p.stdout + p.stderr
-    assert "8 of 8 entries compared, 0 failed" in p.stdout
+    assert "7 of 7 entries compared, 0 failed" in p.stdout  # none on the line: faulted
     # planted regression: the committed cma-es number is 10 % better than what the code does
     d = json.loads(check.read_text())
     for e in d["entries"]:
@@ -215,7 +221,7 @@ def test_report_and_check(
     )
     assert p.returncode == 1
     assert "REGRESSION cma-es on linear/train" in p.stdout
-    assert "8 of 8 entries compared, 1 failed: 1 regression" in p.stdout
+    assert "7 of 7 entries compared, 1 failed: 1 regression" in p.stdout
 
 
 def test_committed_leaderboard_check(tmp_path: Path) -> None:

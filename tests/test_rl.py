@@ -197,15 +197,15 @@ def test_action_map_and_config_errors() -> None:
     v0 = load_hyperparams("sac", "ffgym/PathTuning-v0")
     v1 = load_hyperparams("sac", "ffgym/PathTuning-v1")
     assert (v0.pop("robot"), v1.pop("robot")) == ("ffr14", "kr6") and v0 == v1
-    # every registered id of the two generic envs has its block; v2 trains as v1 does
+    # every registered id of the two generic envs has its block; v2 and v3 train as v1 does
     from ffgym.envs import ENV_IDS
 
     for algo in ("ppo", "sac", "td3"):
         for env_id in [i for i in ENV_IDS if i.startswith("ffgym/PathTuning")]:
             assert load_hyperparams(algo, env_id)["n_timesteps"], (algo, env_id)
         for env in ("PathTuning", "PathTuningILC"):
-            v1, v2 = (load_hyperparams(algo, f"ffgym/{env}-v{v}") for v in (1, 2))
-            assert v1 == v2, (algo, env)
+            v1, v2, v3 = (load_hyperparams(algo, f"ffgym/{env}-v{v}") for v in (1, 2, 3))
+            assert v1 == v2 == v3, (algo, env)
     with pytest.raises(FFGymError, match="invalid choice: 'a2c'"):
         main(["a2c"])
     with pytest.raises(ConfigError, match="no trained model"):

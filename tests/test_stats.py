@@ -73,7 +73,10 @@ def test_matrix_and_ranking_of_smoke(smoke: list[JobResult]) -> None:
     assert m is not None and m.suite == "smoke"
     assert [c.task for c in m.columns] == ["linear"]
     assert {r.tuner for r in m.rows} == {"none", "standard", "random-search", "cma-es"}
-    assert m.rows[0].tuner == "cma-es" and m.rows[0].best == (True,)
+    # the top row is the largest improvement of the column, the only one marked best (which
+    # tuner it is depends on the committed seeds: the black-box tuners are close at 6 runs)
+    scored = {r.tuner: c.imp.point for r in m.rows if (c := r.cells[0]) and c.status == "ok"}
+    assert m.rows[0].tuner == max(scored, key=scored.__getitem__) and m.rows[0].best == (True,)
     assert sum(r.best[0] for r in m.rows) == 1 and m.rows[-1].tuner == "none"
     rows = ranking.rank_rows(smoke, "train")
     imps = [r.cell.imp.point for r in rows]

@@ -53,3 +53,9 @@ ffgym/PathTuning-v2:
   <<: *universal
 ffgym/PathTuningILC-v2:
   <<: *update_law
+# the -v3 ids (the first paper's paths as calibrated in ffgym 0.5; the same envs for an explicit
+# task list): the -v1 settings
+ffgym/PathTuning-v3:
+  <<: *universal
+ffgym/PathTuningILC-v3:
+  <<: *update_law
