@@ -94,10 +94,10 @@ def sweep(
     out: dict[str, Any] = {"step_deg": step, "limit_deg": limit, "paths": {}}
     if earlier:
         out["paths_defined"] = "earlier"
-    with tqdm(total=len(TASKS) * (len(base) + 1), desc="orientations", disable=quiet) as bar:
-        for path in TASKS:
-            own = shipped(path, earlier)
-            grid = base if own in base else [*base, own]
+    own = {path: shipped(path, earlier) for path in TASKS}
+    grids = {path: base if o in base else [*base, o] for path, o in own.items()}
+    with tqdm(total=sum(map(len, grids.values())), desc="orientations", disable=quiet) as bar:
+        for path, grid in grids.items():
             points: list[dict[str, Any]] = []
             for tilt, pitch in grid:
                 try:
@@ -110,7 +110,7 @@ def sweep(
             ok = [p for p in points if p["ratio"] is not None]
             best = best_point(points)
             ratios = np.array([p["ratio"] for p in ok])
-            mine = next(p for p in points if (p["tilt"], p["pitch"]) == own)
+            mine = next(p for p in points if (p["tilt"], p["pitch"]) == own[path])
             out["paths"][path] = {
                 "min": ratios.min(axis=0).tolist(),
                 "max": ratios.max(axis=0).tolist(),
