@@ -65,6 +65,8 @@ FIRST_LINE_TOOL = (-20.0, -25.0)
 FIRST_ACCEL, FIRST_JERK = 16.0, 160.0
 FIRST_CIRCLE_LATERAL = 15.0
 FIRST_CIRCLE_CENTER = (0.8, 0.0, 0.7)
+#: the circle's radius, m (the paper's 100 mm)
+FIRST_CIRCLE_RADIUS = 0.1
 
 
 #: the second paper's paths run at this fraction of the profile we first gave them (1.2 and
@@ -130,7 +132,7 @@ _FIRST_EARLIER = (
     ),
     Task(
         "circle-v2",
-        circle((0.9, 0.0, 0.7), 0.1),
+        circle((0.9, 0.0, 0.7), FIRST_CIRCLE_RADIUS),
         speed=1.5,
         accel=EARLIER_FIRST_ACCEL,
         jerk=EARLIER_FIRST_JERK,
@@ -157,12 +159,12 @@ TASKS: dict[str, Task] = {
         dataclasses.replace(
             _FIRST_EARLIER[1],
             name="circle",
-            path=circle(FIRST_CIRCLE_CENTER, 0.1),
+            path=circle(FIRST_CIRCLE_CENTER, FIRST_CIRCLE_RADIUS),
             accel=FIRST_ACCEL,
             jerk=FIRST_JERK,
             lateral_accel=FIRST_CIRCLE_LATERAL,
             description="circle r = 100 mm, 1.5 m/s programmed (the curve at "
-            f"{FIRST_CIRCLE_LATERAL:g} m/s^2 lateral: {math.sqrt(FIRST_CIRCLE_LATERAL * 0.1):.2f} m/s)",
+            f"{FIRST_CIRCLE_LATERAL:g} m/s^2 lateral: {math.sqrt(FIRST_CIRCLE_LATERAL * FIRST_CIRCLE_RADIUS):.2f} m/s)",
         ),
         *_FIRST_EARLIER,
         Task(

@@ -34,12 +34,12 @@ import numpy as np
 from tqdm import tqdm
 
 from ffgym.benchmarks.experiments.bands import FIRST_T3, level_band
-from ffgym.benchmarks.experiments.reproduce_xgboost_ilc import TASKS
+from ffgym.benchmarks.experiments.reproduce_xgboost_ilc import TASKS, first_task
 from ffgym.cell import RobotCell
 from ffgym.config import tool_rotation
 from ffgym.errors import TaskError
 from ffgym.metrics import all_metrics
-from ffgym.tasks import Task, get_task
+from ffgym.tasks import Task
 from ffgym.tasks.catalogue import FIRST_LINE_TOOL
 from ffgym.trials import Refusal, Seeds, evaluate, measured_run
 
@@ -50,12 +50,6 @@ ROBOT_TOOL = (25.0, 0.0)
 def shipped(path: str, earlier: bool = False) -> tuple[float, float]:
     """The tool orientation (tilt, pitch, deg) ``path`` runs with."""
     return FIRST_LINE_TOOL if path == "linear" and not earlier else ROBOT_TOOL
-
-
-def first_task(path: str, earlier: bool = False) -> Task:
-    """The first paper's ``path`` (``linear`` or ``circle``), as ffgym 0.4 defined it if
-    ``earlier``."""
-    return get_task(f"{path}-v2" if earlier else path)
 
 
 def starting_points(

@@ -36,13 +36,14 @@ from ffgym.benchmarks.experiments.orientation import (
 )
 from ffgym.errors import TaskError
 from ffgym.tasks import circle, get_task
+from ffgym.tasks.catalogue import FIRST_CIRCLE_RADIUS
 
 #: lateral accelerations of the grid, m/s^2 (25: the task default, 1.5 m/s on r = 100 mm)
 LATERAL = (8.0, 10.0, 12.5, 14.0, 15.0, 16.0, 20.0, 25.0)
 #: circle centres of the grid, m
 XS = tuple(float(x) for x in np.round(np.arange(0.6, 1.2001, 0.05), 3))
 ZS = tuple(float(z) for z in np.round(np.arange(0.3, 1.1001, 0.1), 3))
-RADIUS = 0.1
+RADIUS = FIRST_CIRCLE_RADIUS
 
 
 def circle_points(lateral: float, x: float, z: float) -> list[float] | None:
@@ -74,13 +75,13 @@ def sweep(quiet: bool = False) -> dict[str, Any]:
                 "in": None if r is None else in_window(r),
             }
         )
-    best = {}
-    for a in LATERAL:
-        mine = [p for p in points if p["lateral_accel"] == a and p["ratio"] is not None]
-        if mine:
-            best[str(a)] = best_point(mine)
-    full = [a for a in LATERAL if str(a) in best and best[str(a)]["in"] == 6]
-    pick = best[str(max(full))] if full else None
+    best = {
+        str(a): best_point(mine)
+        for a in LATERAL
+        if (mine := [p for p in points if p["lateral_accel"] == a and p["ratio"] is not None])
+    }
+    full = [b for b in best.values() if b["in"] == 6]
+    pick = max(full, key=lambda b: b["lateral_accel"]) if full else None
     return {
         "radius_m": RADIUS,
         "tool": list(ROBOT_TOOL),

@@ -50,6 +50,13 @@ from ffgym.tuning import TaskView
 
 TASKS = ("linear", "circle")
 
+
+def first_task(path: str, earlier: bool = False) -> Task:
+    """The first paper's ``path`` (``linear`` or ``circle``), as ffgym 0.4 defined it if
+    ``earlier`` (``linear-v2``, ``circle-v2``)."""
+    return get_task(f"{path}-v2" if earlier else path)
+
+
 # the paper's numbers (Tables 2-4), typed once in ffgym.papers
 PAPER_T2, PAPER_T3, PAPER_T4 = FIRST_T2, FIRST_T3, FIRST_T4
 
@@ -137,7 +144,7 @@ def reproduce(
             lateral_accel=prof.get("lateral_accel", k.lateral_accel),
             rotation=tool_rotation(*tools[t]) if t in tools else k.rotation,
         )
-        for t, k in ((t, get_task(f"{t}-v2" if earlier else t)) for t in TASKS)
+        for t, k in ((t, first_task(t, earlier)) for t in TASKS)
     }
     out: dict[str, Any] = {
         "robot": robot,
