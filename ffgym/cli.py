@@ -35,6 +35,7 @@ from ffgym.cliutil import (
     nonnegative_int,
 )
 from ffgym.errors import FFGymError
+from ffgym.provenance import one_line_warnings
 
 if TYPE_CHECKING:
     from ffgym.tasks import Task
@@ -315,6 +316,7 @@ def _cmd_experiments() -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    one_line_warnings()  # a warning is one line on the command line, never a source excerpt
     try:
         if argv and argv[0] in DELEGATED:
             return _delegate(DELEGATED[argv[0]], argv[1:])

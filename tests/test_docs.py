@@ -197,7 +197,7 @@ def test_render_replaces_a_stale_block() -> None:
 
 
 #: keys of the reproduce outputs that measure the machine, not the method
-_TIMING = re.compile(r"wall_s|train_s_per_joint|predict_us_per_sample")
+_TIMING = re.compile(r"wall_s|train_s_per_joint|predict_us_per_sample|stack")  # and versions
 
 
 def _strip(obj: object) -> object:
@@ -215,6 +215,8 @@ RESULTS = {
     "convergence-default.json": "python -m ffgym.benchmarks.experiments.fidelity --convergence --json",
     "convergence-default-v1.json": "python -m ffgym.benchmarks.experiments.fidelity --convergence "
     "--scenario default-v1 --json",
+    "deps-drift.json": "python -m tools.deps_drift --json",
+    "engine-table.json": "python -m tools.engine_table --json --quiet",
     "ilc-model-error.json": "python -m ffgym.benchmarks.experiments.ilc_model_error --json",
     "iso9283-standard.json": "ffgym iso9283 --json --quiet",
     "iso9283-model.json": "ffgym iso9283 --feedforward model --json --quiet",

@@ -30,6 +30,7 @@ from ffgym.benchmarks.harness import run_job
 from ffgym.benchmarks.isolation import Isolation, namespace_prefix
 from ffgym.benchmarks.suitefile import get_suite
 from ffgym.benchmarks.suites import expand
+from ffgym.provenance import with_stack
 
 
 def _numbers(job: dict[str, Any]) -> dict[str, Any]:
@@ -88,6 +89,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     tasks = a.tasks.split(",") if a.tasks else None
     r = measure(a.tuners.split(","), a.budget, a.seeds, tasks)
+    r = with_stack(r)
     if a.json:
         print(json.dumps(r))
     else:

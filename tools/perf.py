@@ -29,6 +29,7 @@ import mujoco
 import numpy as np
 
 from ffgym.cell import RobotCell
+from ffgym.provenance import with_stack
 
 #: the env whose cost over a bare run is measured: the latest id of the first task
 ENV_ID = "ffgym/LinearPath-v3"
@@ -111,7 +112,7 @@ def main() -> None:
     args = p.parse_args()
     out = measure(args.task, args.repeat, args.scenario)
     if args.json:
-        print(json.dumps(out))
+        print(json.dumps(with_stack(out)))
     else:
         for k, v in out.items():
             print(f"{k:18s} {v:.4g}" if isinstance(v, float) else f"{k:18s} {v}")

@@ -7,7 +7,7 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ffgym.docfigures import flex, iso, lange, leaderboard, papers, perf, robots
+from ffgym.docfigures import engine, flex, iso, lange, leaderboard, papers, perf, robots
 from ffgym.docfigures.common import Repo, find_repo
 
 #: the first line of the package docstring (the help text)
@@ -34,6 +34,8 @@ BLOCKS: dict[str, Block] = {
     "leaderboard": Block("README.md", leaderboard.leaderboard_block),
     "performance-table": Block("docs/performance.md", perf.performance_table_block),
     "isolation-overhead": Block("docs/performance.md", perf.isolation_overhead_block),
+    "deps-drift": Block("docs/testing.md", engine.deps_drift_block),
+    "engine-table": Block("docs/fidelity.md", engine.engine_table_block),
     "robots-calibration": Block("docs/robots.md", robots.robots_calibration_block),
     "robots-suite": Block("docs/robots.md", robots.robots_suite_block),
     "tuners-heldout": Block("docs/tuners.md", leaderboard.tuners_heldout_block),

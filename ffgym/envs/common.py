@@ -18,6 +18,7 @@ from ffgym.config import CONTROLLERS, Interface, RobotSpec, Scenario, get_scenar
 from ffgym.errors import ConfigError
 from ffgym.metrics import all_metrics
 from ffgym.parametrizations import Parametrization, for_cell
+from ffgym.provenance import engine_version
 from ffgym.record import MeasuredRun, RunRecord
 from ffgym.tasks import Task, load_task_file
 from ffgym.trials import FAULT_SCORE, fault_score
@@ -192,12 +193,13 @@ def finite_reward(rec: RunRecord | MeasuredRun | None, value: float) -> float:
 
 def plant_version(scenario: str | Scenario, robot: str | RobotSpec) -> dict[str, str]:
     """Which plant family a model is trained on: ``{"scenario": name, "robot": name, "hash":
-    sha256}``. The hash covers every field of the :class:`~ffgym.config.Scenario` (its
+    sha256, "engine": MuJoCo's version}``. The hash covers every field of the :class:`~ffgym.config.Scenario` (its
     definition, not only its name: ``default`` has changed between releases), the robot's drive
     data, payload, pose and mount, its URDF's bytes, and every named controller configuration
     (:data:`~ffgym.config.CONTROLLERS`: the tasks' servos, a model's training paths run on
-    several). Not covered: the plant's code (the model's ``meta.json`` records the ffgym version
-    beside it)."""
+    several). ``engine``: the physics engine's version, which moves every plant number (a model
+    trained on another engine is stale). Not covered: the plant's code (the model's
+    ``meta.json`` records the ffgym version beside it)."""
     sc = get_scenario(scenario) if isinstance(scenario, str) else scenario
     rb = load_robot(robot) if isinstance(robot, str) else robot
     definition = {
@@ -213,7 +215,12 @@ def plant_version(scenario: str | Scenario, robot: str | RobotSpec) -> dict[str,
     }
     h = hashlib.sha256(json.dumps(definition, sort_keys=True, default=str).encode())
     h.update(Path(rb.urdf).read_bytes())
-    return {"scenario": sc.name, "robot": rb.name, "hash": h.hexdigest()}
+    return {
+        "scenario": sc.name,
+        "robot": rb.name,
+        "hash": h.hexdigest(),
+        "engine": engine_version(),
+    }
 
 
 class StalePlantWarning(UserWarning):
@@ -237,8 +244,14 @@ def plant_mismatch(
             f"the model records no plant version; today's is {now['scenario']} on "
             f"{now['robot']} ({now['hash'][:12]})"
         )
-    if recorded.get("hash") == now["hash"]:
+    engine = recorded.get("engine")  # files from before 0.6 record none: not compared
+    if recorded.get("hash") == now["hash"] and engine in (None, now.get("engine")):
         return None
+    if recorded.get("hash") == now["hash"]:
+        return (
+            f"trained on MuJoCo {engine}, this process runs {now.get('engine')}: the plant's "
+            f"numbers differ between engines; retrain it ({retrain})"
+        )
     return (
         f"trained on plant {recorded.get('scenario')} on {recorded.get('robot', 'ffr14')} "
         f"({str(recorded.get('hash'))[:12]}), today's is {now['scenario']} on {now['robot']} "

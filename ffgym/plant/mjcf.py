@@ -24,6 +24,7 @@ import mujoco
 import numpy as np
 
 from ffgym.config import ControllerConfig, RobotSpec, TrueParams
+from ffgym.provenance import check_stack
 
 
 def _strip_geometry(urdf: os.PathLike[str] | str) -> str:
@@ -43,6 +44,7 @@ def build_mjmodel(
     robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig
 ) -> tuple[mujoco.MjModel, int]:
     """Compile the true plant. Returns the model and the body id of the TCP frame."""
+    check_stack()  # once per process: another engine or stack moves the plant's numbers
     spec = mujoco.MjSpec.from_string(_strip_geometry(robot.urdf))
     spec.compiler.fusestatic = False  # keep the TCP frame and payload as bodies
     spec.option.timestep = cfg.physics_dt

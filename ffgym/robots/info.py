@@ -24,6 +24,7 @@ from ffgym.config import get_controller, load_robot, shipped_robots
 from ffgym.nominal import NominalModel
 from ffgym.papers import SECOND_T1
 from ffgym.plant.servo import axis_tuning
+from ffgym.provenance import with_stack
 
 
 def axis_table(robot: str, controller: str = "siasun") -> list[dict[str, Any]]:
@@ -168,7 +169,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     names = a.robots or shipped_robots()
     if a.calibration:
         cal = {name: calibration(name, a.scenario, a.seeds) for name in names}
-        result = {"scenario": a.scenario, "seeds": a.seeds, "robots": cal}
+        result = with_stack({"scenario": a.scenario, "seeds": a.seeds, "robots": cal})
         print(json.dumps(result, indent=1) if a.json else format_calibration(result))
         return 0
     out = {name: axis_table(name, a.controller) for name in names}

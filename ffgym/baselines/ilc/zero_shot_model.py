@@ -30,6 +30,7 @@ from ffgym.nominal import NominalModel
 from ffgym.parametrizations.precomp import pi_inverse
 from ffgym.parametrizations.sequence import ipo_knots
 from ffgym.plant.servo import derive_gains
+from ffgym.provenance import with_stack
 from ffgym.record import FeedforwardSignals, Reference
 
 MODEL_FILE = Path(__file__).with_name("zero_shot_model.npz")
@@ -106,7 +107,7 @@ class MLP:
             x_mean=self.x_mean,
             x_std=self.x_std,
             y_std=np.array(self.y_std),
-            meta=np.array(json.dumps(self.meta)),
+            meta=np.array(json.dumps(with_stack(self.meta))),  # what it was trained with
         )
         np.savez_compressed(path, allow_pickle=False, **arrays)
 

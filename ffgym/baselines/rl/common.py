@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from ffgym.errors import ConfigError
+from ffgym.provenance import with_stack
 
 META_FILE = "meta.json"
 MODEL_FILE = "model.zip"
@@ -87,7 +88,9 @@ class ActionMap:
 
 def write_meta(folder: Path, meta: dict[str, Any]) -> None:
     folder.mkdir(parents=True, exist_ok=True)
-    (folder / META_FILE).write_text(json.dumps({"schema": META_SCHEMA, **meta}, indent=2) + "\n")
+    (folder / META_FILE).write_text(
+        json.dumps(with_stack({"schema": META_SCHEMA, **meta}), indent=2) + "\n"
+    )
 
 
 def read_meta(folder: Path) -> dict[str, Any]:
