@@ -103,3 +103,57 @@ def test_ffgym_run_prints_no_engine_warning() -> None:
     )
     assert p.returncode == 0, p.stderr
     assert "Warning" not in p.stderr, p.stderr
+
+
+def _motor_block(robot, tp):  # type: ignore[no-untyped-def]
+    """The motor-side block of the default plant's mass matrix at the home pose."""
+    from ffgym.config import get_controller
+    from ffgym.plant import build_mjmodel
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # 4.2's warning about the coupling is an error here
+        warnings.simplefilter("ignore", provenance.StackDriftWarning)  # not what is tested
+        model, _ = build_mjmodel(robot, tp, get_controller("siasun"))
+    data = mujoco.MjData(model)
+    data.qpos[: robot.n] = robot.home
+    mujoco.mj_forward(model, data)
+    M = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, M)
+    links = [model.joint(i).name for i in range(robot.n)]
+    motor = [model.joint(f"{j}_motor").dofadr[0] for j in links]
+    return M[np.ix_(motor, motor)]
+
+
+def test_the_chained_wrist_model_has_the_hand_computed_reflected_inertia(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """docs/fidelity.md, "MuJoCo releases": the motor-side block of the mass matrix against the
+    hand computation sum_i J_i g_i g_i^T + 1e-6 I (g_i: row i of G, J_i: rotor inertia, 1e-6:
+    the motor-side joints' regularisation). The candidate (tools/engine_table.py) matches it to
+    the rotor bodies' own 1e-9 kg m^2, with the wrist's coupling; today's model lacks the
+    coupling entries (what the docs say; when an engine stores them, the docs must change)."""
+    import importlib.util
+
+    from ffgym.config import get_scenario, load_robot, true_params
+    from ffgym.plant import mjcf
+
+    spec = importlib.util.spec_from_file_location("engine_table", ROOT / "tools/engine_table.py")
+    assert spec is not None and spec.loader is not None
+    engine_table = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(engine_table)
+
+    robot = load_robot("ffr14")
+    tp = true_params(robot, get_scenario("default"))
+    G = robot.drives.motor_matrix()
+    hand = (G.T * np.asarray(tp.motor_inertia)) @ G + 1e-6 * np.eye(robot.n)
+    coupling = hand - np.diag(np.diag(hand))
+    assert np.abs(coupling).max() > 1e-2  # the wrist's gear train couples the rotors
+
+    today = _motor_block(robot, tp)
+    assert np.abs(np.diag(today) - np.diag(hand)).max() < 1e-8
+    assert np.abs(today - np.diag(np.diag(today))).max() == 0.0  # the coupling is missing
+
+    monkeypatch.setattr(engine_table, "_ROBOT", [robot.name])
+    monkeypatch.setattr(mjcf, "_elastic_gears", engine_table.chained_elastic_gears)
+    chained = _motor_block(robot, tp)
+    assert np.abs(chained - hand).max() < 1e-8, chained - hand
