@@ -21,7 +21,7 @@ from ffgym.benchmarks.experiments.rl.env import EnvConfig, make_env, training_ta
 from ffgym.benchmarks.experiments.rl.train import load_hyperparams, main
 from ffgym.benchmarks.harness import run_job
 from ffgym.benchmarks.suites import Condition, JobSpec
-from ffgym.envs.common import plant_version
+from ffgym.envs.common import plant_mismatch, plant_version
 from ffgym.errors import ConfigError, FFGymError
 
 FAST_TASKS = "rl-line-v40-0.6,rl-circle-v20-1.0"
@@ -113,6 +113,9 @@ def test_train_writes_model_meta_logs_plot(trained: dict[str, Path], algo: str) 
     # trained on the v1 env, rewarded by the encoder measurement, on today's default plant
     assert meta["env"]["env_id"] == "ffgym/PathTuning-v1" and meta["reward_source"] == "encoder"
     assert meta["plant_version"] == plant_version("default", "kr6")
+    # what it was made with: the engine, the numerical stack and the learning stack
+    assert meta["stack"]["mujoco"] == meta["plant_version"]["engine"]
+    assert {"python", "numpy", "torch", "stable-baselines3"} <= set(meta["stack"])
     head = (d / "episodes.csv").read_text().splitlines()[:2]
     assert head[0] == "step,task,reward,objective,true_objective,faulted,trial"
     assert head[1].split(",")[4] != ""  # the true objective beside the measured one
@@ -237,7 +240,8 @@ def test_committed_models_record_their_plant() -> None:
         assert pv["scenario"] and pv["hash"], f.parent.name
         # ... and it is today's: a change of the scenario, the robot or a controller fails here
         # until the models are retrained (ffgym train, docs/rl.md)
-        assert pv == plant_version(pv["scenario"], pv["robot"]), f.parent.name
+        # (a model from before the engine was recorded is compared by its definition hash)
+        assert plant_mismatch(pv, pv["scenario"], pv["robot"], "ffgym train") is None, f.parent.name
 
 
 def test_plant_version_covers_the_controllers(monkeypatch: pytest.MonkeyPatch) -> None:
