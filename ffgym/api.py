@@ -12,7 +12,7 @@ In the style of COCO's problems and Optuna's objectives::
     df = ffgym.bench("smoke", tuners=["standard", "cma-es"], seeds=2, budget=6)
 
 :class:`Problem` is one benchmark job with *you* as the tuner: the same hidden plant draw
-(:func:`ffgym.benchmarks.jobs.job_seeds`), the same cell (:func:`~ffgym.benchmarks.jobs.make_cell`),
+(:func:`ffgym.benchmarks.harness.jobs.job_seeds`), the same cell (:func:`~ffgym.benchmarks.harness.jobs.make_cell`),
 the same parametrisation and the one trial loop (:class:`ffgym.trials.TrialRunner`), so
 ``p(x)`` with the seed of a job gives that job's trial scores bit for bit. A run after the
 budget is spent raises :class:`BudgetExhausted`. :func:`bench` runs a suite through the harness
@@ -28,11 +28,11 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ffgym.benchmarks import results as res
-from ffgym.benchmarks.harness import TRIAL_METRICS, evaluation, run_sweep
-from ffgym.benchmarks.jobs import job_seeds, make_cell, parametrization_name
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import Condition, JobSpec, TunerChoice, expand
+from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.harness.jobs import job_seeds, make_cell, parametrization_name
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import Condition, JobSpec, TunerChoice, expand
+from ffgym.benchmarks.harness.sweep import TRIAL_METRICS, evaluation, run_sweep
 from ffgym.config import get_scenario, load_robot
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import objective as objective_fn

@@ -5,7 +5,7 @@
     ffgym run TASK [options]          execute one path on the simulated cell
     ffgym run --task-file F.toml      ... a task from a task file (docs/tasks.md)
     ffgym bench / report ...          benchmark harness (ffgym.benchmarks.cli)
-    ffgym audit --plant-salt S DIR    check result files' truth hashes (ffgym.benchmarks.audit)
+    ffgym audit --plant-salt S DIR    check result files' truth hashes (ffgym.benchmarks.harness.audit)
     ffgym train ALGO ...              train an RL tuner (ffgym.benchmarks.experiments.rl.train)
     ffgym iso9283 ...                 ISO 9283 path test (ffgym.benchmarks.experiments.iso9283)
     ffgym reproduce NAME ...          reproduce a paper's tables (ffgym.benchmarks.experiments)
@@ -43,7 +43,7 @@ if TYPE_CHECKING:
 DELEGATED: dict[str, str] = {
     "bench": "ffgym.benchmarks.cli:bench_main",
     "report": "ffgym.benchmarks.cli:report_main",
-    "audit": "ffgym.benchmarks.audit:audit_main",
+    "audit": "ffgym.benchmarks.harness.audit:audit_main",
     "train": EXPERIMENTS["train"].entry,
     "iso9283": EXPERIMENTS["iso9283"].entry,
 }

@@ -1,7 +1,7 @@
 """Deprecated, moved to :mod:`ffgym.tasks`; removed in 0.4.
 
 Task files are read by :mod:`ffgym.tasks.taskfile`, suite files by
-:mod:`ffgym.benchmarks.suitefile`; both are re-exported here unchanged for code that still
+:mod:`ffgym.benchmarks.harness.suitefile`; both are re-exported here unchanged for code that still
 imports ``ffgym.taskfile``.
 """
 
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import warnings
 
-from ffgym.benchmarks.suitefile import GAIN_SCALES, load_suite_file
+from ffgym.benchmarks.harness.suitefile import GAIN_SCALES, load_suite_file
 from ffgym.tasks.taskfile import PATH_KINDS, build_task, load_task_file, task_definition
 from ffgym.tasks.validate import read_toml
 
@@ -25,7 +25,7 @@ __all__ = [
 
 warnings.warn(
     "ffgym.taskfile is deprecated, moved to ffgym.tasks (task files) and "
-    "ffgym.benchmarks.suitefile (suite files); removed in 0.4",
+    "ffgym.benchmarks.harness.suitefile (suite files); removed in 0.4",
     DeprecationWarning,
     stacklevel=2,
 )

@@ -32,7 +32,7 @@ bench --suite generalization --tuners standard,random-search,cma-es,zero-shot,tw
 bench --suite generalization --tuners flex-ilc --seeds "$S" --out $R/generalization-flex
 bench --suite generalization --tuners sac,ppo,td3 --seeds 3 --out $R/generalization-rl
 # held-out paths: the zero-shot and moonshot tuners with 0 runs and with 3 runs on each
-python -m ffgym.benchmarks.tuner_tables heldout --out $R/heldout --seeds 1 --workers "$W" > /dev/null \
+python -m ffgym.benchmarks.experiments.tuner_tables heldout --out $R/heldout --seeds 1 --workers "$W" > /dev/null \
   || echo "heldout: failed jobs above"
 # one plant perturbation at a time after tuning
 bench --suite robustness --tuners standard,random-search,cma-es,xgboost-ilc,pre-compensation \

@@ -14,7 +14,7 @@ import pytest
 
 import ffgym
 from ffgym.benchmarks import harness
-from ffgym.benchmarks.suites import JobSpec
+from ffgym.benchmarks.harness.suites import JobSpec
 from ffgym.errors import FFGymError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,7 +92,7 @@ def test_the_optuna_example_of_the_docs_runs(capsys: pytest.CaptureFixture[str])
 
 
 def test_import_ffgym_stays_light() -> None:
-    code = "import sys, ffgym; print('ffgym.benchmarks.harness' in sys.modules, ffgym.bench)"
+    code = "import sys, ffgym; print('ffgym.benchmarks.harness.sweep' in sys.modules, ffgym.bench)"
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     light, _ = r.stdout.split(" ", 1)
     assert light == "False" and "function bench" in r.stdout

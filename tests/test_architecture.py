@@ -84,3 +84,32 @@ def test_deprecated_contract_path_still_imports_and_warns() -> None:
     from ffgym.tuning import Tuner
 
     assert base.Tuner is Tuner
+
+
+def test_benchmarks_map_is_generated_and_lists_every_module() -> None:
+    """docs/architecture.md's map of ffgym/benchmarks/ is the code's (the block is rendered from
+    the checkout) and names every module and subpackage under its subpackage."""
+    from ffgym.docfigures.code import benchmarks_map_block
+    from ffgym.docfigures.common import Repo
+
+    repo = Repo(PKG.parent)
+    block = benchmarks_map_block(repo)
+    doc = (repo.root / "docs" / "architecture.md").read_text()
+    assert block in doc, "run `python -m ffgym.docfigures benchmarks-map`"
+    bench = PKG / "benchmarks"
+    for sub in ("harness", "analysis", "experiments"):
+        assert f"**`ffgym/benchmarks/{sub}/`**" in block
+        for p in (bench / sub).iterdir():
+            if p.suffix == ".py" and p.name != "__init__.py":
+                assert f"`{p.name}`" in block, p
+            elif (p / "__init__.py").is_file():
+                assert f"`{p.name}/`" in block, p
+
+
+def test_analysis_never_imports_the_harness() -> None:
+    g = grimp.build_graph("ffgym", include_external_packages=False)
+    assert not g.chain_exists(
+        importer="ffgym.benchmarks.analysis",
+        imported="ffgym.benchmarks.harness",
+        as_packages=True,
+    )

@@ -219,8 +219,8 @@ def test_quiet_switches_the_bar_off(capsys: pytest.CaptureFixture[str]) -> None:
 
 
 def test_result_files_follow_the_umask(tmp_path: Path) -> None:
-    from ffgym.benchmarks.report import write_check
-    from ffgym.benchmarks.results import atomic_write_text, write_json
+    from ffgym.benchmarks.analysis.report import write_check
+    from ffgym.benchmarks.analysis.results import atomic_write_text, write_json
 
     old = os.umask(0o022)
     try:

@@ -51,9 +51,9 @@ def test_every_repository_path_a_doc_names_exists(doc: Path) -> None:
 def test_the_check_finds_a_stale_path(tmp_path: Path) -> None:
     doc = tmp_path / "x.md"
     doc.write_text(
-        "See `benchmarks/results.py`, `ffgym/nope.py`, `ffgym/tuning.py`, [t](tasks.md), "
+        "See `benchmarks/analysis/results.py`, `ffgym/nope.py`, `ffgym/tuning.py`, [t](tasks.md), "
         "`ffgym/LinearPath-v0`, `ffgym/robots/NAME/`, `tests/test_api.py::test_x`, "
         "`results/new`.\n"
     )
     found = {t for _, t, p in repo_paths(doc) if not (p.exists() or (ROOT / t).exists())}
-    assert found == {"benchmarks/results.py", "ffgym/nope.py", "tasks.md"}
+    assert found == {"benchmarks/analysis/results.py", "ffgym/nope.py", "tasks.md"}

@@ -347,8 +347,8 @@ def test_committed_results_iso9283(name: str) -> None:
 
 def test_committed_results_timings_on_what_is_not_the_machine() -> None:
     """perf.json and isolation-overhead.json time the machine: a fresh count of their runs."""
-    from ffgym.benchmarks.suitefile import get_suite
-    from ffgym.benchmarks.suites import expand
+    from ffgym.benchmarks.harness.suitefile import get_suite
+    from ffgym.benchmarks.harness.suites import expand
     from ffgym.cell import RobotCell
 
     p = _committed("perf.json")

@@ -13,8 +13,8 @@ from ffgym.baselines.ilc.flex_ilc import FlexILC
 from ffgym.baselines.ilc.lifted import LoopModel
 from ffgym.baselines.ilc.twin import digital_twin
 from ffgym.benchmarks import harness
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.cell import RobotCell
 from ffgym.config import (
     GearDatasheet,
@@ -193,7 +193,7 @@ def test_flex_ilc_fuses_a_granted_tracker() -> None:
         if s.task == "linear"
     )
     assert spec.tracker
-    from ffgym.benchmarks.jobs import job_seeds, make_cell
+    from ffgym.benchmarks.harness.jobs import job_seeds, make_cell
     from ffgym.trials import TrialRunner
 
     seeds = job_seeds(spec)

@@ -1,8 +1,8 @@
-"""The benchmark-CI gate fails closed (ffgym/benchmarks/gate.py, ``ffgym bench --check``).
+"""The benchmark-CI gate fails closed (ffgym/benchmarks/analysis/gate.py, ``ffgym bench --check``).
 
 Every failure is planted in the *results* (a copy of the committed smoke results, edited the way
 a broken tuner or harness would leave them), never in the check file, and checked both through
-:func:`~ffgym.benchmarks.gate.gate` and through the CLI that CI runs:
+:func:`~ffgym.benchmarks.analysis.gate.gate` and through the CLI that CI runs:
 ``ffgym bench --suite smoke --resume --check leaderboard/check-smoke.json --out COPY`` (nothing
 reruns: every job is in the copy).
 """
@@ -20,8 +20,8 @@ from typing import Any
 import numpy as np
 import pytest
 
-from ffgym.benchmarks import results
-from ffgym.benchmarks.gate import KINDS, check, gate, write_check
+from ffgym.benchmarks.analysis import results
+from ffgym.benchmarks.analysis.gate import KINDS, check, gate, write_check
 from ffgym.errors import ConfigError, ResultsError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -271,7 +271,7 @@ def test_write_check_commits_only_what_the_gate_passes(copy: Path, tmp_path: Pat
 
 
 def test_every_kind_is_documented() -> None:
-    from ffgym.benchmarks import gate as module
+    from ffgym.benchmarks.analysis import gate as module
 
     assert module.__doc__ is not None
     for kind in KINDS:

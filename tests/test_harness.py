@@ -18,9 +18,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from ffgym.benchmarks import harness, results, stats
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks import harness
+from ffgym.benchmarks.analysis import results, stats
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.errors import ResultsError
 from ffgym.tuning import Trial, Tuner
 
@@ -228,7 +229,7 @@ def test_committed_leaderboard_check(tmp_path: Path) -> None:
     """The committed leaderboard numbers pass their own check, every entry present (nothing
     rerun: the folders leaderboard/regenerate.sh writes the check file from), and the check
     file is what those results give (its freshness)."""
-    from ffgym.benchmarks.gate import gate, write_check
+    from ffgym.benchmarks.analysis.gate import gate, write_check
 
     lb = ROOT / "leaderboard"
     if not (lb / "check-paper.json").is_file():

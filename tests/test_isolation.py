@@ -19,10 +19,10 @@ import numpy as np
 import pytest
 
 from ffgym.benchmarks import harness
-from ffgym.benchmarks.isolation import Isolation, namespace_prefix, start_tuner, wire
-from ffgym.benchmarks.isolation.config import THREAD_VARS, child_env
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks.harness.isolation import Isolation, namespace_prefix, start_tuner, wire
+from ffgym.benchmarks.harness.isolation.config import THREAD_VARS, child_env
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.trials import TrialRunner
 from ffgym.tuning import Trial
 
@@ -140,7 +140,7 @@ def test_private_files_record_no_draw_and_no_seed(cheat_sweep) -> None:
 
 
 def test_audit_recomputes_the_draws(cheat_sweep, tmp_path: Path) -> None:
-    from ffgym.benchmarks.audit import audit_main
+    from ffgym.benchmarks.harness.audit import audit_main
 
     _, files, _, out = cheat_sweep
     assert audit_main(["--plant-salt", SALT, str(out)]) == 0
@@ -306,7 +306,7 @@ def test_spares_serve_the_next_job_and_a_warmed_one_only_its_tuner() -> None:
     """The fresh spare serves the next job of any tuner; after two jobs in a row of one tuner a
     second spare imports that tuner's modules and serves only that tuner's next job: the first
     job of another tuner gets the fresh one, and the warmed one is ended."""
-    from ffgym.benchmarks.isolation import process as P
+    from ffgym.benchmarks.harness.isolation import process as P
 
     _, ctx = _runner("random-search")
     iso = Isolation(mode="on")

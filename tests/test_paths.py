@@ -181,7 +181,7 @@ def test_old_import_paths_still_work_and_warn(old: str) -> None:
     import importlib
     import sys
 
-    import ffgym.benchmarks.suitefile as suitefile
+    import ffgym.benchmarks.harness.suitefile as suitefile
     import ffgym.tasks as tasks
 
     sys.modules.pop(old, None)  # import afresh: the warning is raised once, on import

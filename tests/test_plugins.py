@@ -19,9 +19,9 @@ from ffgym.baselines.blackbox.search import CMAES
 from ffgym.baselines.ilc.zero_shot import ZeroShot
 from ffgym.baselines.lange.tuner import LangeAdapted, LangeCommands
 from ffgym.benchmarks import harness
-from ffgym.benchmarks import results as res
-from ffgym.benchmarks.suitefile import get_suite, load_suite_file
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.harness.suitefile import get_suite, load_suite_file
+from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.cli import main
 from ffgym.errors import ConfigError, TaskError
 from ffgym.record import MeasuredRun

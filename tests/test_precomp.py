@@ -171,8 +171,8 @@ def test_tuner_budget_and_interface_errors(cell: RobotCell) -> None:
 
 
 def test_runs_in_the_harness() -> None:
-    from ffgym.benchmarks.harness import run_job
-    from ffgym.benchmarks.suites import JobSpec
+    from ffgym.benchmarks.harness.suites import JobSpec
+    from ffgym.benchmarks.harness.sweep import run_job
 
     out = run_job(
         JobSpec(

@@ -1,4 +1,4 @@
-"""Job result files and their typed record (:mod:`ffgym.benchmarks.jobresult`)."""
+"""Job result files and their typed record (:mod:`ffgym.benchmarks.analysis.jobresult`)."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from pathlib import Path
 
 import pytest
 
-from ffgym.benchmarks import results
-from ffgym.benchmarks.jobresult import JobResult, as_results
+from ffgym.benchmarks.analysis import results
+from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
 from ffgym.errors import ResultsError
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -19,8 +19,8 @@ pytest.importorskip("stable_baselines3")
 from ffgym.baselines.rl.common import ActionMap, read_meta
 from ffgym.benchmarks.experiments.rl.env import EnvConfig, make_env, training_tasks
 from ffgym.benchmarks.experiments.rl.train import load_hyperparams, main
-from ffgym.benchmarks.harness import run_job
-from ffgym.benchmarks.suites import Condition, JobSpec
+from ffgym.benchmarks.harness.suites import Condition, JobSpec
+from ffgym.benchmarks.harness.sweep import run_job
 from ffgym.envs.common import plant_version
 from ffgym.errors import ConfigError, FFGymError
 

@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 
 import ffgym  # noqa: F401  (registers the env ids)
-from ffgym.benchmarks import harness, report, results
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import Condition, JobSpec, expand
+from ffgym.benchmarks import harness
+from ffgym.benchmarks.analysis import report, results
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import Condition, JobSpec, expand
 from ffgym.cell import RobotCell
 from ffgym.config import get_controller, load_robot, shipped_robots
 from ffgym.errors import ConfigError

@@ -14,9 +14,10 @@ from typing import Any, ClassVar
 import numpy as np
 import pytest
 
-from ffgym.benchmarks import harness, results
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks import harness
+from ffgym.benchmarks.analysis import results
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.cell import RobotCell
 from ffgym.config import Scenario, TrueParams
 from ffgym.feedforward import for_interface
@@ -606,7 +607,7 @@ def test_signals_within_the_rules_are_accepted(tuner: str, task: str, kw: dict) 
 
 
 def test_seeds_of_a_job_run_on_different_draws_and_reruns_are_identical() -> None:
-    from ffgym.benchmarks.results import _numbers
+    from ffgym.benchmarks.analysis.results import _numbers
 
     jobs = [JobSpec("rules", "linear", "random-search", s, 2, "rmse") for s in range(2)]
     a0, a1 = (harness.run_job(j) for j in jobs)
@@ -653,9 +654,9 @@ def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
 ) -> None:
     """The job file holds the digest of each task it ran on (training and held out); once a
     named task's definition changes, the record and the report say so."""
-    from ffgym.benchmarks.jobresult import JobResult
-    from ffgym.benchmarks.report import write_report
-    from ffgym.benchmarks.suites import Condition
+    from ffgym.benchmarks.analysis.jobresult import JobResult
+    from ffgym.benchmarks.analysis.report import write_report
+    from ffgym.benchmarks.harness.suites import Condition
     from ffgym.tasks import catalogue, get_task
 
     spec = JobSpec("rules", "linear", "standard", 0, 1, "rmse")
@@ -694,8 +695,8 @@ def test_a_job_records_its_controllers_and_a_changed_controller_is_marked(
     """The job file holds the digest of the named controller each task runs on; once that
     controller's definition changes (its servo, not the task), the record, the report and a
     resume say so."""
-    from ffgym.benchmarks.jobresult import JobResult
-    from ffgym.benchmarks.report import write_report
+    from ffgym.benchmarks.analysis.jobresult import JobResult
+    from ffgym.benchmarks.analysis.report import write_report
     from ffgym.config import controller as ctl
     from ffgym.config import get_controller
 

@@ -9,10 +9,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ffgym.benchmarks import ranking, stats, tables
-from ffgym.benchmarks.jobresult import JobResult
-from ffgym.benchmarks.report import write_report
-from ffgym.benchmarks.results import load_results
+from ffgym.benchmarks.analysis import ranking, stats, tables
+from ffgym.benchmarks.analysis.jobresult import JobResult
+from ffgym.benchmarks.analysis.report import write_report
+from ffgym.benchmarks.analysis.results import load_results
 
 ROOT = Path(__file__).resolve().parents[1]
 SMOKE = ROOT / "leaderboard" / "results" / "smoke"

@@ -11,9 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ffgym.benchmarks.harness import run_job
-from ffgym.benchmarks.suitefile import SUITE_DIR, SUITES, get_suite, load_suite_file
-from ffgym.benchmarks.suites import JobSpec, expand, job_task
+from ffgym.benchmarks.harness.suitefile import SUITE_DIR, SUITES, get_suite, load_suite_file
+from ffgym.benchmarks.harness.suites import JobSpec, expand, job_task
+from ffgym.benchmarks.harness.sweep import run_job
 from ffgym.errors import ConfigError
 from ffgym.tasks import load_task_file
 

@@ -14,9 +14,9 @@ import pytest
 
 from ffgym.baselines.ilc.lifted import CHANNEL_OF_INTERFACE, LoopModel, hat_basis
 from ffgym.baselines.registry import TUNERS, tuner_class
-from ffgym.benchmarks.harness import run_job
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import JobSpec, expand
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import JobSpec, expand
+from ffgym.benchmarks.harness.sweep import run_job
 from ffgym.cell import RobotCell
 from ffgym.plant import Plant
 from ffgym.record import FeedforwardSignals
@@ -48,7 +48,7 @@ def _job(tuner: str, task: str, budget: int, seed: int = 0, scenario: str | None
 def _told(spec: JobSpec, out: dict, sig: Signals, trial: int) -> float:
     """The score a tuner is told for signals ``sig`` run on the job's plant draw with the noise
     of trial ``trial`` of the job ``out``: what the harness computes, recomputed here."""
-    from ffgym.benchmarks.jobs import make_cell
+    from ffgym.benchmarks.harness.jobs import make_cell
     from ffgym.metrics import objective
     from ffgym.trials import measured_run
 
@@ -165,7 +165,7 @@ def test_twin_ilc_beats_the_paper_method_in_three_runs() -> None:
 def test_twin_ilc_transfers_to_another_path() -> None:
     """feedforward() on a path the tuner never ran (twin learning plus the torque residual of the
     training runs) beats the standard controller there by more than half."""
-    from ffgym.benchmarks.suites import Condition
+    from ffgym.benchmarks.harness.suites import Condition
 
     (spec,) = expand(get_suite("paper"), tuners=["twin-ilc"], seeds=1, budget=2, tasks=["circle"])
     spec = dataclasses.replace(spec, heldout=(Condition("linear", "linear"),))
@@ -237,8 +237,14 @@ def test_zero_shot_model_records_todays_plant(monkeypatch: pytest.MonkeyPatch) -
 
 
 def test_tuner_tables_runs_to_reach() -> None:
-    from ffgym.benchmarks.jobresult import Evaluation, JobResult, JobSpecRecord, TrialResult
-    from ffgym.benchmarks.tuner_tables import moonshot_rows, runs_to_reach
+    from ffgym.benchmarks.analysis.jobresult import (
+        Evaluation,
+        JobResult,
+        JobSpecRecord,
+        TrialResult,
+    )
+    from ffgym.benchmarks.analysis.tuner_tables import moonshot_rows, runs_to_reach
+    from ffgym.benchmarks.harness import PAPER_OBJECTIVE
 
     def job(tuner: str, trials: list[float], final: float | None) -> JobResult:
         spec = JobSpecRecord(
@@ -255,11 +261,13 @@ def test_tuner_tables_runs_to_reach() -> None:
     j = job("twin-ilc", [1.0, 0.5, 0.1, 0.05], 0.04)
     assert runs_to_reach(j, "rmse", 0.2) == 3.0
     assert runs_to_reach(j, "rmse", 0.01) == float("inf")
-    (row,) = moonshot_rows([j, job("xgboost-ilc", [2.0, 0.2], 0.2)], "twin-ilc")
+    (row,) = moonshot_rows([j, job("xgboost-ilc", [2.0, 0.2], 0.2)], "twin-ilc", PAPER_OBJECTIVE)
     assert row["paper"] == "xgboost-ilc" and row["reach"] == 3.0
     assert row["ratio"] == pytest.approx(5.0)
     # a tuned run the drive refused has no metric: the row counts it failed, it does not crash
     (row,) = moonshot_rows(
-        [j, job("twin-ilc", [1.0], None), job("xgboost-ilc", [0.2], 0.2)], "twin-ilc"
+        [j, job("twin-ilc", [1.0], None), job("xgboost-ilc", [0.2], 0.2)],
+        "twin-ilc",
+        PAPER_OBJECTIVE,
     )
     assert row["final"] == float("inf") and row["ratio"] == 0.0

@@ -15,11 +15,11 @@ from urllib.parse import unquote, urlparse
 
 import pytest
 
-from ffgym.benchmarks.harness import run_sweep
-from ffgym.benchmarks.results import load_results
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import expand
-from ffgym.benchmarks.webpage import JOBS_HEAD
+from ffgym.benchmarks.analysis.results import load_results
+from ffgym.benchmarks.analysis.webpage import JOBS_HEAD
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import expand
+from ffgym.benchmarks.harness.sweep import run_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")

@@ -29,9 +29,9 @@ import numpy as np
 
 from ffgym.baselines.ilc.flex_ilc import FlexILC
 from ffgym.baselines.ilc.twin_ilc import TwinILC
-from ffgym.benchmarks.jobs import job_seeds, make_cell
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import Condition, JobSpec, expand
+from ffgym.benchmarks.harness.jobs import job_seeds, make_cell
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import Condition, JobSpec, expand
 from ffgym.metrics import objective
 from ffgym.record import MeasuredRun, RunRecord
 from ffgym.trials import TrialRunner, measured_run

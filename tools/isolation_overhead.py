@@ -4,7 +4,7 @@
                                        [--seeds 1] [--tasks a,b] [--json]
 
 Every job of the suite (its tasks x ``--tuners`` x ``--seeds``, ``--budget`` plant runs) runs
-twice in this one process, in-process and isolated (:mod:`ffgym.benchmarks.isolation`,
+twice in this one process, in-process and isolated (:mod:`ffgym.benchmarks.harness.isolation`,
 ``--isolate``), alternating so that machine load hits both alike, after one warm-up job of each
 kind (numba's cache, the imports). Printed:
 
@@ -26,10 +26,10 @@ import os
 import time
 from typing import Any
 
-from ffgym.benchmarks.harness import run_job
-from ffgym.benchmarks.isolation import Isolation, namespace_prefix
-from ffgym.benchmarks.suitefile import get_suite
-from ffgym.benchmarks.suites import expand
+from ffgym.benchmarks.harness.isolation import Isolation, namespace_prefix
+from ffgym.benchmarks.harness.suitefile import get_suite
+from ffgym.benchmarks.harness.suites import expand
+from ffgym.benchmarks.harness.sweep import run_job
 
 
 def _numbers(job: dict[str, Any]) -> dict[str, Any]:

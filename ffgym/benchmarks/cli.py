@@ -9,7 +9,7 @@
 
 Exit codes: 0 ok; 1 a job failed or ``--check`` failed (a regression, an entry missing from
 the run, a failed job, a refused or faulted evaluation, a value that is not finite:
-:mod:`ffgym.benchmarks.gate`); 2 a user error (one line).
+:mod:`ffgym.benchmarks.analysis.gate`); 2 a user error (one line).
 """
 
 from __future__ import annotations
@@ -26,13 +26,13 @@ from ffgym.cliutil import Parser, add_quiet, add_scenario, positive_int
 from ffgym.errors import FFGymError
 
 if TYPE_CHECKING:
-    from ffgym.benchmarks.isolation import Isolation
-    from ffgym.benchmarks.jobresult import JobResult
-    from ffgym.benchmarks.suites import JobSpec
+    from ffgym.benchmarks.analysis.jobresult import JobResult
+    from ffgym.benchmarks.harness.isolation import Isolation
+    from ffgym.benchmarks.harness.suites import JobSpec
 
 
 def _bench_parser() -> argparse.ArgumentParser:
-    from ffgym.benchmarks.suitefile import SUITES
+    from ffgym.benchmarks.harness.suitefile import SUITES
     from ffgym.config import INTERFACES, shipped_robots
 
     p = Parser(
@@ -126,8 +126,8 @@ def _bench_parser() -> argparse.ArgumentParser:
 
 
 def _print_summary(jobs: list[JobResult]) -> None:
-    from ffgym.benchmarks.suites import robot_label
-    from ffgym.benchmarks.tables import objective_metric
+    from ffgym.benchmarks.analysis.tables import objective_metric
+    from ffgym.config import robot_label
 
     rows: dict[tuple[str, str, str, str], list[float]] = {}
     for j in jobs:
@@ -147,7 +147,7 @@ def _print_summary(jobs: list[JobResult]) -> None:
 
 
 def _add_isolation(p: argparse.ArgumentParser) -> None:
-    from ffgym.benchmarks.isolation import (
+    from ffgym.benchmarks.harness.isolation import (
         DEFAULT_JOB_TIMEOUT_S,
         DEFAULT_MEMORY_MB,
         DEFAULT_TIMEOUT_S,
@@ -210,7 +210,7 @@ def _megabytes(text: str) -> int:
 
 def _isolation(args: argparse.Namespace, jobs: Sequence[JobSpec]) -> Isolation:
     """The sweep's isolation policy; one warning line where it cannot hide the salt."""
-    from ffgym.benchmarks.isolation import Isolation, namespace_prefix
+    from ffgym.benchmarks.harness.isolation import Isolation, namespace_prefix
     from ffgym.seeds import PUBLIC_SALT
 
     iso = Isolation(
@@ -231,10 +231,11 @@ def _isolation(args: argparse.Namespace, jobs: Sequence[JobSpec]) -> Isolation:
 
 
 def bench_main(argv: Sequence[str]) -> int:
-    from ffgym.benchmarks import harness, results
-    from ffgym.benchmarks.gate import gate
-    from ffgym.benchmarks.suitefile import get_suite
-    from ffgym.benchmarks.suites import expand, tuner_args
+    from ffgym.benchmarks import harness
+    from ffgym.benchmarks.analysis import results
+    from ffgym.benchmarks.analysis.gate import gate
+    from ffgym.benchmarks.harness.suitefile import get_suite
+    from ffgym.benchmarks.harness.suites import expand, tuner_args
     from ffgym.seeds import plant_salt
 
     args = _bench_parser().parse_args(list(argv))
@@ -324,8 +325,8 @@ def _report_parser() -> argparse.ArgumentParser:
 
 
 def report_main(argv: Sequence[str]) -> int:
-    from ffgym.benchmarks import results
-    from ffgym.benchmarks.report import write_check, write_report
+    from ffgym.benchmarks.analysis import results
+    from ffgym.benchmarks.analysis.report import write_check, write_report
 
     args = _report_parser().parse_args(list(argv))
     jobs = results.load_results(args.dirs)

@@ -36,6 +36,7 @@ from ffgym.config.params import (
     true_params,
 )
 from ffgym.config.robot import (
+    DEFAULT_ROBOT,
     ROBOTS_DIR,
     DriveTrain,
     Payload,
@@ -43,6 +44,7 @@ from ffgym.config.robot import (
     coupling_matrix,
     generic_drives,
     load_robot,
+    robot_label,
     robot_urdf,
     shipped_robots,
     tool_rotation,
@@ -51,6 +53,7 @@ from ffgym.config.scenario import EFFECTS, SCENARIOS, Scenario, ablate, get_scen
 
 __all__ = [
     "CONTROLLERS",
+    "DEFAULT_ROBOT",
     "EFFECTS",
     "INTERFACES",
     "ROBOTS_DIR",
@@ -73,6 +76,7 @@ __all__ = [
     "get_controller",
     "get_scenario",
     "load_robot",
+    "robot_label",
     "nominal_params",
     "robot_urdf",
     "shipped_robots",

@@ -19,6 +19,15 @@ from ffgym.errors import ConfigError
 ROBOTS_DIR = Path(__file__).resolve().parent.parent / "robots"
 
 
+#: the robot of a task, a job or an env that names none (the first paper's FFR14)
+DEFAULT_ROBOT = "ffr14"
+
+
+def robot_label(robot: str) -> str:
+    """A robot's short name in ids and tables: the name, or a URDF path's file stem."""
+    return Path(robot).stem if robot.lower().endswith(".urdf") else robot
+
+
 @dataclass(frozen=True)
 class Payload:
     mass: float = 0.0  # kg
@@ -216,7 +225,7 @@ def robot_urdf(name_or_urdf: str) -> Path:
 
 
 def load_robot(
-    name_or_urdf: str = "ffr14",
+    name_or_urdf: str = DEFAULT_ROBOT,
     *,
     tcp_frame: str | None = None,
     joints: tuple[str, ...] | list[str] | None = None,

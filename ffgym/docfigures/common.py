@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any, cast
 from ffgym.errors import FFGymError
 
 if TYPE_CHECKING:
-    from ffgym.benchmarks.jobresult import JobResult
+    from ffgym.benchmarks.analysis.jobresult import JobResult
 
 NOT_A_CHECKOUT = (
     "ffgym.docfigures works on a source checkout: run it from the repository or pass --root"

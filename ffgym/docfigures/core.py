@@ -7,7 +7,7 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ffgym.docfigures import flex, iso, lange, leaderboard, papers, perf, robots
+from ffgym.docfigures import code, flex, iso, lange, leaderboard, papers, perf, robots
 from ffgym.docfigures.common import Repo, find_repo
 
 #: the first line of the package docstring (the help text)
@@ -64,6 +64,7 @@ BLOCKS: dict[str, Block] = {
     "lange-servo": Block("docs/lange.md", lange.lange_servo_block),
     "lange-speed": Block("docs/lange.md", lange.lange_speed_block),
     "lange-couplings": Block("docs/lange.md", lange.lange_couplings_block),
+    "benchmarks-map": Block("docs/architecture.md", code.benchmarks_map_block),
 }
 
 _PATTERN = (

@@ -14,7 +14,7 @@ import numpy as np
 from ffgym.docfigures.common import Repo, value_range
 
 if TYPE_CHECKING:
-    from ffgym.benchmarks.jobresult import JobResult
+    from ffgym.benchmarks.analysis.jobresult import JobResult
 
 TUNER = "flex-ilc"
 
@@ -42,7 +42,7 @@ def datasheet_block(repo: Repo) -> str:
 
 
 def _jobs(repo: Repo, folders: Sequence[str]) -> list[JobResult]:
-    from ffgym.benchmarks import results as res
+    from ffgym.benchmarks.analysis import results as res
 
     dirs = [repo.leaderboard / f for f in folders if (repo.leaderboard / f).is_dir()]
     return [j for j in res.load_results(dirs) if j.ok]
@@ -51,11 +51,12 @@ def _jobs(repo: Repo, folders: Sequence[str]) -> list[JobResult]:
 def moonshot_block(repo: Repo) -> str:
     """``tuner_tables moonshot --moonshot flex-ilc`` on the committed paper-suite jobs, and its
     summary."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.tuner_tables import moonshot_markdown, moonshot_rows
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.tuner_tables import moonshot_markdown, moonshot_rows
+    from ffgym.benchmarks.harness import PAPER_OBJECTIVE
 
     dirs = sorted(p for p in repo.leaderboard.glob("paper*") if p.is_dir())
-    rows = moonshot_rows(res.load_results(dirs), TUNER)
+    rows = moonshot_rows(res.load_results(dirs), TUNER, PAPER_OBJECTIVE)
     if not rows:
         return f"(no committed `{TUNER}` jobs of the paper suite)"
     ratio = [w["ratio"] for w in rows]
@@ -102,8 +103,8 @@ def heldout_block(repo: Repo) -> str:
 def tracker_block(repo: Repo) -> str:
     """Final error per paper task on ``paper`` (encoders only) and ``paper-tracker``, per tuner
     that ran the tracker suite, over the seeds both ran."""
-    from ffgym.benchmarks.suitefile import PAPER_OBJECTIVE
-    from ffgym.benchmarks.tables import objective_metric
+    from ffgym.benchmarks.analysis.tables import objective_metric
+    from ffgym.benchmarks.harness.suitefile import PAPER_OBJECTIVE
 
     trk = _jobs(repo, ["paper-tracker"])
     plain = [j for j in _jobs(repo, ["paper-new", "paper-new-flex"]) if j.job.suite == "paper"]

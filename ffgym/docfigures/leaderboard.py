@@ -30,9 +30,9 @@ HEADLINE_TUNERS: tuple[str, ...] = ("cma-es", "bo", "no-ilc", "twin-ilc")
 def leaderboard_block(repo: Repo) -> str:
     """IQM improvement % [95 % CI] of the paper objective on the training task, per paper task,
     for the generic tuners, the paper methods and the new tuners (committed paper-suite jobs)."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.stats import stratified_bootstrap_ci
-    from ffgym.benchmarks.tables import objective_metric
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.stats import stratified_bootstrap_ci
+    from ffgym.benchmarks.analysis.tables import objective_metric
 
     dirs = sorted(p for p in repo.leaderboard.glob("paper*") if p.is_dir())
     # the paper suite's jobs (not paper-tracker's, whose folder matches the pattern too)
@@ -64,13 +64,14 @@ def leaderboard_block(repo: Repo) -> str:
 
 def tuners_block(repo: Repo) -> str:
     """The moonshot against the best paper method (committed ``paper*`` leaderboard jobs,
-    ``python -m ffgym.benchmarks.tuner_tables moonshot``) and the held-out paths (committed
+    ``python -m ffgym.benchmarks.experiments.tuner_tables moonshot``) and the held-out paths (committed
     ``generalization`` and ``heldout`` jobs, ``tuner_tables heldout``)."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.tuner_tables import moonshot_rows
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.tuner_tables import moonshot_rows
+    from ffgym.benchmarks.harness import PAPER_OBJECTIVE
 
     lb = repo.leaderboard
-    rows = moonshot_rows(res.load_results(sorted(lb.glob("paper*"))), "twin-ilc")
+    rows = moonshot_rows(res.load_results(sorted(lb.glob("paper*"))), "twin-ilc", PAPER_OBJECTIVE)
     reach = [w["reach"] for w in rows if np.isfinite(w["reach"])]
     ratio = [w["ratio"] for w in rows]
     above = [w["task"] for w in rows if w["ratio"] < 1.0]
@@ -109,18 +110,21 @@ def tuners_block(repo: Repo) -> str:
 
 
 def tuners_moonshot_block(repo: Repo) -> str:
-    """``python -m ffgym.benchmarks.tuner_tables moonshot`` on the committed paper-suite jobs."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.tuner_tables import moonshot_markdown, moonshot_rows
+    """``python -m ffgym.benchmarks.experiments.tuner_tables moonshot`` on the committed paper-suite jobs."""
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.tuner_tables import moonshot_markdown, moonshot_rows
+    from ffgym.benchmarks.harness import PAPER_OBJECTIVE
 
     dirs = sorted(repo.leaderboard.glob("paper*"))
-    return moonshot_markdown(moonshot_rows(res.load_results(dirs), "twin-ilc"), "twin-ilc")
+    return moonshot_markdown(
+        moonshot_rows(res.load_results(dirs), "twin-ilc", PAPER_OBJECTIVE), "twin-ilc"
+    )
 
 
 def tuners_heldout_block(repo: Repo) -> str:
-    """``python -m ffgym.benchmarks.tuner_tables heldout`` on the committed held-out jobs."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.tuner_tables import heldout_markdown
+    """``python -m ffgym.benchmarks.experiments.tuner_tables heldout`` on the committed held-out jobs."""
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.tuner_tables import heldout_markdown
 
     jobs = res.load_results([repo.leaderboard / "heldout"])
     return heldout_markdown(jobs, ["zero-shot", "twin-ilc"], 3)
@@ -155,9 +159,9 @@ def rl_heldout_block(repo: Repo) -> str:
 def harness_blackbox_block(repo: Repo) -> str:
     """Random search against CMA-ES on the committed ``paper`` suite jobs: IQM improvement %
     [95 % CI] on ``linear`` and over all seven tasks, and P(CMA-ES > random search)."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.stats import probability_of_improvement, stratified_bootstrap_ci
-    from ffgym.benchmarks.tables import objective_metric
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.stats import probability_of_improvement, stratified_bootstrap_ci
+    from ffgym.benchmarks.analysis.tables import objective_metric
 
     jobs = [j for j in res.load_results([repo.leaderboard / "paper"]) if j.ok]
     tasks = list(PAPER_METHODS)

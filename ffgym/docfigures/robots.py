@@ -15,7 +15,7 @@ def robots_block(repo: Repo) -> str:
     """Per-robot calibration (``python -m ffgym.robots.info --calibration --json``, committed
     as ``docs/results/robots-calibration.json``) and the ``robots`` suite's pre-compensation
     gains (committed leaderboard jobs)."""
-    from ffgym.benchmarks import results as res
+    from ffgym.benchmarks.analysis import results as res
 
     cal = repo.load("robots-calibration")
     ratios = {
@@ -64,8 +64,8 @@ def robots_calibration_block(repo: Repo) -> str:
 def robots_suite_block(repo: Repo) -> str:
     """The ``robots`` suite: IQM over seeds of the d_mean improvement (%) per robot trained on,
     condition evaluated and tuner (committed leaderboard jobs)."""
-    from ffgym.benchmarks import results as res
-    from ffgym.benchmarks.stats import iqm
+    from ffgym.benchmarks.analysis import results as res
+    from ffgym.benchmarks.analysis.stats import iqm
 
     jobs = [j for j in res.load_results([repo.leaderboard / "robots"]) if j.ok]
     tuners = ["random-search", "cma-es", "pre-compensation", "zero-shot", "twin-ilc"]

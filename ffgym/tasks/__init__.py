@@ -9,7 +9,7 @@ tasks and task files.
 - :mod:`~ffgym.tasks.taskfile`: task files (TOML) and the task tables of suite files.
 
 Suite files (training entries, tuners, objectives) are read one layer up, by the harness
-(:mod:`ffgym.benchmarks.suitefile`).
+(:mod:`ffgym.benchmarks.harness.suitefile`).
 """
 
 from ffgym.tasks.catalogue import PERIODIC_MEASURE, PERIODS, TASKS, get_task

@@ -1,7 +1,7 @@
 """Task files (TOML): one ``[task]`` table, parsed and validated into a :class:`~ffgym.tasks.task.Task`.
 
 The same task tables define a suite file's own tasks (``[tasks.NAME]``, read by
-:mod:`ffgym.benchmarks.suitefile`; format and units: ``docs/tasks.md``). Every error is one line
+:mod:`ffgym.benchmarks.harness.suitefile`; format and units: ``docs/tasks.md``). Every error is one line
 naming the file and the key (or, for TOML syntax and CSV samples, the line), raised as
 :class:`~ffgym.errors.ConfigError`.
 

@@ -73,7 +73,7 @@ EXPERIMENTS: dict[str, Experiment] = {
         ),
         Experiment(
             "heldout",
-            "ffgym.benchmarks.tuner_tables:main",
+            f"{_PKG}.tuner_tables:main",
             "study",
             "tuner tables: zero-shot and moonshot tuners on held-out paths",
         ),

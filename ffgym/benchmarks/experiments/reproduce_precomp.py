@@ -27,8 +27,7 @@ import numpy as np
 
 from ffgym.baselines.precomp.tuner import PreCompensation
 from ffgym.benchmarks.experiments.bands import precomp_bands
-from ffgym.benchmarks.harness import job_seeds, make_cell
-from ffgym.benchmarks.suites import Condition, JobSpec
+from ffgym.benchmarks.harness import Condition, JobSpec, job_seeds, make_cell
 from ffgym.cliutil import (
     Parser,
     add_plant_seed,

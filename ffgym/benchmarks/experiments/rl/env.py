@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 
 from ffgym.baselines.rl.common import ActionMap
-from ffgym.benchmarks.suitefile import GENERALIZATION_HELDOUT
+from ffgym.benchmarks.harness import GENERALIZATION_HELDOUT
 from ffgym.errors import ConfigError
 from ffgym.tasks import Task, circle, custom_task, get_task, line, polyline
 

@@ -15,8 +15,8 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks import results as res
-from ffgym.benchmarks import stats
+from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.analysis import stats
 
 
 def heldout_matrix(

@@ -1,8 +1,8 @@
-"""The ranking sections of the leaderboard page (:mod:`~ffgym.benchmarks.webpage`), as HTML:
+"""The ranking sections of the leaderboard page (:mod:`~ffgym.benchmarks.analysis.webpage`), as HTML:
 the tuner x task matrix (``<table id="matrix">``, the page's first table), the per-task
 ranking tables with their convergence plots, the across-task ERT and P(X > Y) tables, the
 tuners' descriptions and the glossary. The records come from
-:func:`ffgym.benchmarks.ranking.build`."""
+:func:`ffgym.benchmarks.analysis.ranking.build`."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ffgym.benchmarks import ranking
-from ffgym.benchmarks.aggregate import TARGETS, SuiteStats, ert_text
-from ffgym.benchmarks.glossary import (
+from ffgym.benchmarks.analysis import ranking
+from ffgym.benchmarks.analysis.aggregate import TARGETS, SuiteStats, ert_text
+from ffgym.benchmarks.analysis.glossary import (
     GLOSSARY,
     MEASUREMENT,
     PAPER_METHODS,
@@ -23,10 +23,10 @@ from ffgym.benchmarks.glossary import (
     paper_label,
     papers_cited,
 )
-from ffgym.benchmarks.ranking import Cell, Matrix, RankRow, Section
-from ffgym.benchmarks.reportplots import convergence_name
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, robot_label
-from ffgym.benchmarks.tables import UNITS, objective_metric
+from ffgym.benchmarks.analysis.ranking import Cell, Matrix, RankRow, Section
+from ffgym.benchmarks.analysis.reportplots import convergence_name
+from ffgym.benchmarks.analysis.tables import UNITS, objective_metric
+from ffgym.config import DEFAULT_ROBOT, robot_label
 from ffgym.papers import PAPERS
 
 FULL_COLOUR_PCT = 50.0  # |improvement| at which a matrix cell's colour is saturated

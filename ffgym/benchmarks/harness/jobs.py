@@ -13,10 +13,10 @@ from collections.abc import Iterable
 from typing import Any, cast
 
 from ffgym.baselines.registry import check_args, make_tuner, tuner_class
-from ffgym.benchmarks.isolation import IsolatedTuner, Isolation, isolated_class, start_tuner
-from ffgym.benchmarks.suites import Condition, JobSpec, job_task, robot_label
+from ffgym.benchmarks.harness.isolation import IsolatedTuner, Isolation, isolated_class, start_tuner
+from ffgym.benchmarks.harness.suites import Condition, JobSpec, job_task
 from ffgym.cell import RobotCell
-from ffgym.config import INTERFACES, Interface, get_scenario, load_robot
+from ffgym.config import INTERFACES, Interface, get_scenario, load_robot, robot_label
 from ffgym.errors import ConfigError, TaskError
 from ffgym.metrics import objective
 from ffgym.parametrizations import parametrization_class

@@ -3,8 +3,8 @@ the ECDFs of trials-to-target, and a heatmap of the headline matrix.
 
 Convergence curves and ECDFs are on the measured motion throughout (the runs' encoder-measured
 objective against the standard controller's encoder-measured evaluation,
-:func:`~ffgym.benchmarks.tables.training_scores`); the heatmap shows the matrix's numbers (true
-motion, :mod:`~ffgym.benchmarks.ranking`).
+:func:`~ffgym.benchmarks.analysis.tables.training_scores`); the heatmap shows the matrix's numbers (true
+motion, :mod:`~ffgym.benchmarks.analysis.ranking`).
 """
 
 from __future__ import annotations
@@ -16,12 +16,12 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks import stats, tables
-from ffgym.benchmarks.aggregate import TARGETS
-from ffgym.benchmarks.jobresult import JobResult
-from ffgym.benchmarks.ranking import Matrix
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, robot_label
-from ffgym.benchmarks.tables import UNITS, objective_metric, tuner_key
+from ffgym.benchmarks.analysis import stats, tables
+from ffgym.benchmarks.analysis.aggregate import TARGETS
+from ffgym.benchmarks.analysis.jobresult import JobResult
+from ffgym.benchmarks.analysis.ranking import Matrix
+from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
+from ffgym.config import DEFAULT_ROBOT, robot_label
 
 
 def convergence_name(suite: str, robot: str, task: str) -> str:

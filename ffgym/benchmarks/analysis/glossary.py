@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
-from ffgym.benchmarks.tables import tuner_key
+from ffgym.benchmarks.analysis.tables import tuner_key
 from ffgym.papers import PAPERS
 
 #: the paper of each paper method (keys of :data:`ffgym.papers.PAPERS`) and whether the tuner

@@ -1,4 +1,4 @@
-"""The tuner process: ``python -m ffgym.benchmarks.isolation.child FD``.
+"""The tuner process: ``python -m ffgym.benchmarks.harness.isolation.child FD``.
 
 It serves one job's tuner over the socket ``FD`` (:mod:`.wire`): the harness sends ``init``
 (which tuner, its arguments, the import path, the memory limit), then ``setup`` with the
@@ -24,8 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.isolation import wire
-from ffgym.benchmarks.isolation.wire import SIGNALS, declared_keys
+from ffgym.benchmarks.harness.isolation import wire
+from ffgym.benchmarks.harness.isolation.wire import SIGNALS, declared_keys
 from ffgym.record import FeedforwardSignals
 from ffgym.tuning import Trial, Tuner, TuningContext
 

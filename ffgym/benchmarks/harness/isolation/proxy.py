@@ -16,8 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.isolation.config import Isolation, child_env
-from ffgym.benchmarks.isolation.process import (
+from ffgym.benchmarks.harness.isolation.config import Isolation, child_env
+from ffgym.benchmarks.harness.isolation.process import (
     TunerProcess,
     TunerProcessError,
     acquire,
@@ -25,7 +25,7 @@ from ffgym.benchmarks.isolation.process import (
     sys_path,
     warm_spare,
 )
-from ffgym.benchmarks.isolation.wire import SIGNALS, declared_keys
+from ffgym.benchmarks.harness.isolation.wire import SIGNALS, declared_keys
 from ffgym.record import FeedforwardSignals, MeasuredRun
 from ffgym.tuning import TaskView, Trial, Tuner, TuningContext
 

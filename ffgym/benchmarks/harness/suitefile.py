@@ -19,8 +19,9 @@ from pathlib import Path as FilePath
 from typing import Any
 
 from ffgym.baselines.registry import is_path, known_tuners
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, Condition, Suite, SuiteEntry, TunerChoice
-from ffgym.config import INTERFACES, ControllerConfig, Scenario, get_scenario
+from ffgym.benchmarks import SUITE_DIR
+from ffgym.benchmarks.harness.suites import Condition, Suite, SuiteEntry, TunerChoice
+from ffgym.config import DEFAULT_ROBOT, INTERFACES, ControllerConfig, Scenario, get_scenario
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import objective
 from ffgym.tasks import TASKS, task_definition
@@ -121,7 +122,7 @@ def _tuners(v: Any, where: Where, base: FilePath) -> tuple[list[str], dict[str, 
 
 
 def load_suite_file(file: str | FilePath) -> Suite:
-    """A :class:`~ffgym.benchmarks.suites.Suite` from a suite file (validated: every error
+    """A :class:`~ffgym.benchmarks.harness.suites.Suite` from a suite file (validated: every error
     names the file and the key)."""
     f = FilePath(file)
     data = read_toml(f)
@@ -219,8 +220,6 @@ def load_suite_file(file: str | FilePath) -> Suite:
 
 
 # --------------------------------------------------------------------------- the shipped suites
-
-SUITE_DIR = FilePath(__file__).with_name("suites")
 
 
 def _shipped() -> dict[str, Suite]:

@@ -1,6 +1,6 @@
 """The leaderboard page: one static, self-contained HTML file (``ffgym report --html``).
 
-It opens on the ranking (:mod:`~ffgym.benchmarks.webpage_rank`): the tuner x task matrix of the
+It opens on the ranking (:mod:`~ffgym.benchmarks.analysis.webpage_rank`): the tuner x task matrix of the
 headline suite (the page's first table), then a ranking table per training task beside its
 convergence plot, the across-task ERT and P(X > Y) tables; below them "all rows": two tables,
 sortable (click a column head) and filterable (robot, scenario, suite, task, objective, tuner,
@@ -27,12 +27,12 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks import ranking, stats, webpage_rank
-from ffgym.benchmarks.glossary import tuner_docs
-from ffgym.benchmarks.jobresult import JobResult, as_results
-from ffgym.benchmarks.results import atomic_write_text, job_path
-from ffgym.benchmarks.suites import robot_label
-from ffgym.benchmarks.tables import UNITS, objective_metric, tuner_key
+from ffgym.benchmarks.analysis import ranking, stats, webpage_rank
+from ffgym.benchmarks.analysis.glossary import tuner_docs
+from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
+from ffgym.benchmarks.analysis.results import atomic_write_text, job_path
+from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
+from ffgym.config import robot_label
 
 FILTERS = ("robot", "scenario", "suite", "task", "objective", "tuner")
 
@@ -327,7 +327,7 @@ def write_html(
     """Write the leaderboard page ``out`` (an ``.html`` file); ``dirs`` are the results
     directories (each job row links to its file there, relative to the page); ``plots`` the
     PNG names per suite in ``plot_dir`` (embedded); ``jobs``: results or their JSON;
-    ``ranked``: :func:`ffgym.benchmarks.ranking.build` of ``jobs`` if already computed."""
+    ``ranked``: :func:`ffgym.benchmarks.analysis.ranking.build` of ``jobs`` if already computed."""
     out = Path(out)
     jobs = as_results(jobs)
     rk = ranked if ranked is not None else ranking.build(jobs)

@@ -13,12 +13,13 @@ training task, every tuner that ran it, best first, with P(X > Y) against the ne
 
 A tuner that ran one task with two budgets (the ``heldout`` sweep's 3-run jobs beside the
 30-run ones) is two rows of a ranking table; a matrix cell takes its largest budget. The Markdown
-report (:mod:`~ffgym.benchmarks.report`) and the page (:mod:`~ffgym.benchmarks.webpage_rank`)
+report (:mod:`~ffgym.benchmarks.analysis.report`) and the page (:mod:`~ffgym.benchmarks.analysis.webpage_rank`)
 render these records.
 """
 
 from __future__ import annotations
 
+import tomllib
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
@@ -26,12 +27,13 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy import stats as sps
 
-from ffgym.benchmarks import stats, tables
-from ffgym.benchmarks.aggregate import SuiteStats, suite_stats
-from ffgym.benchmarks.jobresult import JobResult
-from ffgym.benchmarks.stats import Interval
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, robot_label
-from ffgym.benchmarks.tables import UNITS, objective_metric, tuner_key
+from ffgym.benchmarks import SUITE_DIR
+from ffgym.benchmarks.analysis import stats, tables
+from ffgym.benchmarks.analysis.aggregate import SuiteStats, suite_stats
+from ffgym.benchmarks.analysis.jobresult import JobResult
+from ffgym.benchmarks.analysis.stats import Interval
+from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
+from ffgym.config import DEFAULT_ROBOT, robot_label
 
 OTHER_METRICS = ("rmse", "cart_mean_mm", "cart_max_mm", "path_max_mm")
 HEADLINE_SUITE = "paper"  # the matrix's suite when the results hold it
@@ -169,11 +171,13 @@ def headline_suite(jobs: Sequence[JobResult]) -> str | None:
 
 
 def _task_order(suite: str) -> dict[str, int]:
-    """The entries' order of a shipped suite (its tasks as its file lists them)."""
-    from ffgym.benchmarks.suitefile import SUITES
-
-    s = SUITES.get(suite)
-    return {e.task: i for i, e in enumerate(s.entries)} if s else {}
+    """The entries' order of a shipped suite (its tasks as its file lists them). The suite files
+    are data: read here as TOML, so that the analysis needs nothing of the harness."""
+    f = SUITE_DIR / f"{suite}.toml"
+    if not f.is_file():
+        return {}
+    entries = tomllib.loads(f.read_text()).get("entries", [])
+    return {e["task"]: i for i, e in enumerate(entries)}
 
 
 def _by_group(jobs: Iterable[JobResult]) -> dict[_Group, list[JobResult]]:

@@ -1,6 +1,6 @@
 """The tuner process of one job: started, called within its limits, ended.
 
-:class:`TunerProcess` starts ``python -m ffgym.benchmarks.isolation.child`` with ``subprocess``
+:class:`TunerProcess` starts ``python -m ffgym.benchmarks.harness.isolation.child`` with ``subprocess``
 (a fresh interpreter, never a fork of a process that holds a plant), in its own namespaces where
 the machine offers them (:func:`~.config.command`), in a fresh empty folder, with the
 environment of :func:`~.config.child_env`; a socket pair is its only link to the harness. Each
@@ -30,8 +30,8 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.isolation import wire
-from ffgym.benchmarks.isolation.config import Isolation, command
+from ffgym.benchmarks.harness.isolation import wire
+from ffgym.benchmarks.harness.isolation.config import Isolation, command
 from ffgym.errors import FFGymError
 
 

@@ -2,7 +2,7 @@
 
 :func:`write_report` turns job results (one or several results directories, merged) into
 ``FOLDER/README.md`` plus ``FOLDER/plots/*.png``, from the records of
-:func:`ffgym.benchmarks.ranking.build`:
+:func:`ffgym.benchmarks.analysis.ranking.build`:
 
 - first, the tuner x task matrix of the headline suite (``paper`` when present): IQM
   improvement % of each task's objective with its CI and the runs used, the best per column
@@ -15,12 +15,12 @@
   against the next row; n/a, faulted and failed cells say so; the task's convergence plot;
 - the ECDF plots, the tuners' descriptions and a glossary.
 
-Which measurement each statistic uses: :data:`ffgym.benchmarks.glossary.MEASUREMENT`.
+Which measurement each statistic uses: :data:`ffgym.benchmarks.analysis.glossary.MEASUREMENT`.
 :func:`write_report` with ``html=True`` also writes the leaderboard page ``FOLDER/index.html``
-(:mod:`ffgym.benchmarks.webpage`).
+(:mod:`ffgym.benchmarks.analysis.webpage`).
 
 :func:`write_check` stores the per-tuner means with a tolerance; :func:`check` compares a new
-sweep against such a file (``ffgym bench --check``); both live in :mod:`ffgym.benchmarks.gate`.
+sweep against such a file (``ffgym bench --check``); both live in :mod:`ffgym.benchmarks.analysis.gate`.
 """
 
 from __future__ import annotations
@@ -32,22 +32,28 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks import ranking, reportplots
-from ffgym.benchmarks.aggregate import TARGETS, SuiteStats, ert_text, suite_stats
+from ffgym.benchmarks.analysis import ranking, reportplots
+from ffgym.benchmarks.analysis.aggregate import TARGETS, SuiteStats, ert_text, suite_stats
 
 # the benchmark-CI gate has a module of its own; its names stay importable from here
-from ffgym.benchmarks.gate import check as check
-from ffgym.benchmarks.gate import gate as gate
-from ffgym.benchmarks.gate import write_check as write_check
-from ffgym.benchmarks.glossary import GLOSSARY, MEASUREMENT, paper_label, papers_cited, tuner_docs
-from ffgym.benchmarks.jobresult import JobResult, as_results
-from ffgym.benchmarks.ranking import Cell, Matrix, Ranking, RankRow, Section
-from ffgym.benchmarks.results import atomic_write_text
-from ffgym.benchmarks.suites import robot_label
+from ffgym.benchmarks.analysis.gate import check as check
+from ffgym.benchmarks.analysis.gate import gate as gate
+from ffgym.benchmarks.analysis.gate import write_check as write_check
+from ffgym.benchmarks.analysis.glossary import (
+    GLOSSARY,
+    MEASUREMENT,
+    paper_label,
+    papers_cited,
+    tuner_docs,
+)
+from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
+from ffgym.benchmarks.analysis.ranking import Cell, Matrix, Ranking, RankRow, Section
+from ffgym.benchmarks.analysis.results import atomic_write_text
 
 # objective_metric lives in tables; callers from before it moved still import it from here
-from ffgym.benchmarks.tables import UNITS, objective_metric, tuner_key
-from ffgym.benchmarks.webpage import write_html
+from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
+from ffgym.benchmarks.analysis.webpage import write_html
+from ffgym.config import robot_label
 from ffgym.errors import ResultsError
 
 HEADLINE = ranking.OTHER_METRICS
@@ -272,7 +278,7 @@ def write_report(
     html: bool = False,
 ) -> Path:
     """Write ``folder/README.md`` and ``folder/plots``; ``html``: also the leaderboard page
-    ``folder/index.html`` (:mod:`ffgym.benchmarks.webpage`; job rows link to their files in
+    ``folder/index.html`` (:mod:`ffgym.benchmarks.analysis.webpage`; job rows link to their files in
     the ``sources`` directories). Warnings go to stderr and into both."""
     folder = Path(folder)
     jobs = as_results(jobs)

@@ -11,7 +11,7 @@ A job file is written to a temporary name in the same folder and renamed with ``
 so a killed sweep leaves either the complete file or none; temporary names start with ``.`` and
 are never read. A job file that exists but does not parse or lacks fields is an error naming the
 file (:class:`~ffgym.errors.ResultsError`), never skipped. In memory a job file is a
-:class:`~ffgym.benchmarks.jobresult.JobResult` (:func:`load_results`); :func:`load_jobs` gives
+:class:`~ffgym.benchmarks.analysis.jobresult.JobResult` (:func:`load_results`); :func:`load_jobs` gives
 the files' JSON for callers still reading dicts.
 
 Job file (``ffgym.bench.job/2``)::
@@ -54,7 +54,7 @@ from typing import Any
 
 import pandas as pd
 
-from ffgym.benchmarks.jobresult import (
+from ffgym.benchmarks.analysis.jobresult import (
     JOB_SCHEMA,
     LEGACY_JOB_SCHEMAS,
     JobResult,

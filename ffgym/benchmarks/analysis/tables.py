@@ -1,5 +1,5 @@
-"""What the Markdown report (:mod:`~ffgym.benchmarks.report`) and the leaderboard page
-(:mod:`~ffgym.benchmarks.webpage`) share: the metric of each objective and the units, the order
+"""What the Markdown report (:mod:`~ffgym.benchmarks.analysis.report`) and the leaderboard page
+(:mod:`~ffgym.benchmarks.analysis.webpage`) share: the metric of each objective and the units, the order
 of tuners in tables, grouping job results and reading their evaluations, and the measured
 training scores that trials-to-target statistics compare with the standard controller."""
 
@@ -10,8 +10,8 @@ from collections.abc import Iterable
 
 import numpy as np
 
-from ffgym.benchmarks import stats
-from ffgym.benchmarks.jobresult import JobResult
+from ffgym.benchmarks.analysis import stats
+from ffgym.benchmarks.analysis.jobresult import JobResult
 
 OBJECTIVE_METRIC = {"rmse": "rmse", "max_path_error": "path_max_mm"}
 UNITS = {

@@ -133,5 +133,5 @@ def command(iso: Isolation, fd: int) -> tuple[list[str], bool]:
     the interpreter, the module and the number of its socket) and whether it runs in its own
     namespaces."""
     prefix = namespace_prefix() if iso.namespaces else None
-    cmd = [sys.executable, "-m", "ffgym.benchmarks.isolation.child", str(fd)]
+    cmd = [sys.executable, "-m", "ffgym.benchmarks.harness.isolation.child", str(fd)]
     return ([*prefix, *cmd], True) if prefix else (cmd, False)

@@ -11,15 +11,15 @@ and plain arrays (:mod:`.wire`). What the child gets, how it is limited and cont
 :mod:`.config`; the threat model: ``docs/benchmark-rules.md``.
 """
 
-from ffgym.benchmarks.isolation.config import (
+from ffgym.benchmarks.harness.isolation.config import (
     DEFAULT_JOB_TIMEOUT_S,
     DEFAULT_MEMORY_MB,
     DEFAULT_TIMEOUT_S,
     Isolation,
     namespace_prefix,
 )
-from ffgym.benchmarks.isolation.process import TunerProcessError
-from ffgym.benchmarks.isolation.proxy import (
+from ffgym.benchmarks.harness.isolation.process import TunerProcessError
+from ffgym.benchmarks.harness.isolation.proxy import (
     IsolatedTuner,
     isolated_class,
     start_tuner,

@@ -1,38 +1,17 @@
-"""Tables of the tuners beyond the papers, generated from benchmark results.
-
-``python -m ffgym.benchmarks.tuner_tables moonshot DIR [DIR ...] [--moonshot twin-ilc]``
-    For each task of the ``paper`` suite: the best paper method (lowest mean final error on its
-    paper's objective metric, fresh-noise evaluation on the training task), its final error and
-    runs; the moonshot's runs to reach that error (median over seeds of the first trial whose
-    metric is at or below it; ``-`` if never), its final error at the budget and the ratio.
-    ``DIR``: results folders of ``ffgym bench --suite paper`` holding both tuners' jobs.
-
-``python -m ffgym.benchmarks.tuner_tables heldout --out DIR [--tuners zero-shot,twin-ilc]``
-    Runs (resumable) and tabulates the held-out paths of the ``generalization`` suite: the gain
-    of each tuner's ``feedforward()`` on every held-out path after tuning on ``lange-path2``
-    (0 runs on the held-out path), and after ``--runs`` runs on that path itself (each held-out
-    path as a training task, velocity interface, same objective). SAC's committed held-out gain
-    is the comparison the leaderboard states.
-
-Bad arguments: one line, exit code 2.
-"""
+"""The tables of the tuners beyond the papers, from job results: the moonshot against the best
+paper method per paper task (:func:`moonshot_rows`), and the held-out paths' gains at 0 runs and
+after a few runs on the path itself (:func:`heldout_markdown`). The experiment that runs the
+jobs is :mod:`ffgym.benchmarks.experiments.tuner_tables`."""
 
 from __future__ import annotations
 
-import argparse
-import sys
 from collections.abc import Iterable, Mapping
-from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
-from ffgym.benchmarks import results as res
-from ffgym.benchmarks.jobresult import Evaluation, JobResult, as_results
-from ffgym.benchmarks.suitefile import PAPER_OBJECTIVE, get_suite
-from ffgym.benchmarks.suites import Suite, SuiteEntry, TunerChoice, expand
-from ffgym.benchmarks.tables import objective_metric
-from ffgym.errors import FFGymError
+from ffgym.benchmarks.analysis.jobresult import Evaluation, JobResult, as_results
+from ffgym.benchmarks.analysis.tables import objective_metric
 
 PAPER_METHODS = (
     "xgboost-ilc",
@@ -73,10 +52,14 @@ def runs_to_reach(job: JobResult, metric: str, target: float) -> float:
     return float("inf")
 
 
-def moonshot_rows(jobs: _Jobs, moonshot: str) -> list[dict[str, Any]]:
+def moonshot_rows(
+    jobs: _Jobs, moonshot: str, objectives: Mapping[str, str]
+) -> list[dict[str, Any]]:
+    """Per paper task (``objectives``: task -> its objective, in table order) the moonshot's
+    runs to reach the best paper method's final error, and both final errors."""
     ok = [j for j in _ok(jobs) if j.job.suite == "paper"]  # not paper-tracker (a tracker)
     rows = []
-    for task, obj in PAPER_OBJECTIVE.items():
+    for task, obj in objectives.items():
         metric = objective_metric(obj)
         mine = [j for j in ok if j.job.task == task and j.job.tuner == moonshot]
         paper = {
@@ -128,25 +111,6 @@ def moonshot_markdown(rows: list[dict[str, Any]], moonshot: str) -> str:
     return "\n".join(out)
 
 
-def heldout_specs(tuners: list[str], seeds: int, runs: int) -> tuple[list, list]:
-    """(generalization jobs, held-out-path tuning jobs)."""
-    gen = get_suite("generalization")
-    entry = gen.entries[0]
-    names: list[str | TunerChoice] = list(tuners)
-    a = expand(gen, tuners=names, seeds=seeds, budget=runs)
-    own = Suite(
-        "heldout-tune",
-        "each held-out path of the generalization suite as its own training task",
-        tuple(
-            SuiteEntry(c.task, entry.objective, interface=entry.interface) for c in entry.heldout
-        ),
-        tuners=tuple(tuners),
-        seeds=seeds,
-        budget=runs,
-    )
-    return a, expand(own, tuners=names, seeds=seeds, budget=runs)
-
-
 def heldout_markdown(jobs: _Jobs, tuners: list[str], runs: int) -> str:
     ok = _ok(jobs)
     metric = "path_max_mm"
@@ -190,42 +154,3 @@ def heldout_markdown(jobs: _Jobs, tuners: list[str], runs: int) -> str:
         + ", ".join(f"{t} {np.mean(v):.1f} %" for t, v in train.items() if v)
     )
     return "\n".join(out)
-
-
-def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m ffgym.benchmarks.tuner_tables")
-    sub = ap.add_subparsers(dest="cmd", required=True)
-    m = sub.add_parser("moonshot", help="moonshot vs best paper method per paper task")
-    m.add_argument("dirs", nargs="+", type=Path)
-    m.add_argument("--moonshot", default="twin-ilc")
-    h = sub.add_parser("heldout", help="held-out paths: gain at 0 runs and after --runs runs")
-    h.add_argument("--out", type=Path, required=True)
-    h.add_argument("--tuners", default="zero-shot,twin-ilc")
-    h.add_argument("--seeds", type=int, default=2)
-    h.add_argument("--runs", type=int, default=3)
-    h.add_argument("--workers", type=int, default=1)
-    a = ap.parse_args(argv)
-    try:
-        if a.cmd == "moonshot":
-            rows = moonshot_rows(res.load_results(a.dirs), a.moonshot)
-            if not rows:
-                raise FFGymError(
-                    f"no paper task has jobs of both {a.moonshot} and a paper method in "
-                    + ", ".join(map(str, a.dirs))
-                )
-            print(moonshot_markdown(rows, a.moonshot))
-            return 0
-        from ffgym.benchmarks.harness import run_sweep
-
-        tuners = [t for t in a.tuners.split(",") if t]
-        gen, own = heldout_specs(tuners, a.seeds, a.runs)
-        run_sweep(gen + own, a.out, workers=a.workers, resume=True, progress=False)
-        print(heldout_markdown(res.load_results([a.out]), tuners, a.runs))
-        return 0
-    except FFGymError as e:
-        print(f"ffgym: {e}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -34,10 +34,10 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.jobresult import Evaluation, JobResult, as_results
-from ffgym.benchmarks.results import CHECK_SCHEMA, read_json, write_json
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, robot_label
-from ffgym.benchmarks.tables import objective_metric
+from ffgym.benchmarks.analysis.jobresult import Evaluation, JobResult, as_results
+from ffgym.benchmarks.analysis.results import CHECK_SCHEMA, read_json, write_json
+from ffgym.benchmarks.analysis.tables import objective_metric
+from ffgym.config import DEFAULT_ROBOT, robot_label
 from ffgym.errors import ConfigError, ResultsError
 
 _Jobs = Iterable[JobResult | Mapping[str, Any]]

@@ -47,7 +47,7 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _jobs(paths: list[Path]) -> list[dict[str, Any]]:
-    from ffgym.benchmarks import results
+    from ffgym.benchmarks.analysis import results
     from ffgym.errors import ResultsError
 
     jobs: list[dict[str, Any]] = []
@@ -65,8 +65,8 @@ def audit_job(job: dict[str, Any], salt: str) -> dict[str, Any]:
     """The verdict on one job file: ``ok``, ``mismatch`` (the draw or the digest differs),
     ``other salt`` (the file's salt id is not ``salt``'s) or ``no plant`` (the job failed
     before its plant was drawn)."""
-    from ffgym.benchmarks.harness import make_cell
-    from ffgym.benchmarks.suites import JobSpec
+    from ffgym.benchmarks.harness.suites import JobSpec
+    from ffgym.benchmarks.harness.sweep import make_cell
     from ffgym.seeds import Seeds, salt_id
 
     jid = job["job"]["job_id"]

@@ -10,7 +10,7 @@ Evaluation conditions (:class:`Condition`) are a task plus one change of the pla
 held-out paths (the ``generalization`` suite) and perturbed plants (the ``robustness`` suite) are
 the same mechanism.
 
-Suites are TOML files, read by :mod:`ffgym.benchmarks.suitefile` (which also holds the shipped
+Suites are TOML files, read by :mod:`ffgym.benchmarks.harness.suitefile` (which also holds the shipped
 ones, ``ffgym/benchmarks/suites/*.toml``; format in ``docs/tasks.md``). A suite file may define
 its own tasks; their definitions travel in each job spec (``JobSpec.task_defs``) and
 :func:`job_task` builds them where the job runs.
@@ -20,25 +20,16 @@ from __future__ import annotations
 
 import hashlib
 import json
-from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 from ffgym.baselines.registry import is_path
-from ffgym.benchmarks.isolation import Isolation, isolated_class
-from ffgym.config import get_controller
-from ffgym.errors import ConfigError, FFGymError
+from ffgym.benchmarks.harness.isolation import Isolation, isolated_class
+from ffgym.config import DEFAULT_ROBOT, get_controller, robot_label
+from ffgym.errors import ConfigError
 from ffgym.seeds import PUBLIC_SALT, salt_id
 from ffgym.tasks import Task, build_task, get_task
-
-DEFAULT_ROBOT = "ffr14"
-
-
-def robot_label(robot: str) -> str:
-    """A robot's short name in ids and tables: the name, or a URDF path's file stem."""
-    return Path(robot).stem if robot.lower().endswith(".urdf") else robot
-
 
 # metrics every summary row carries (scalar; joint RMSE is summarised by ``rmse``)
 SUMMARY_METRICS: tuple[str, ...] = (
@@ -154,7 +145,7 @@ def tuner_choice(text: str) -> TunerChoice:
 def display_name(load: str) -> str:
     """The name reports show: a registered name itself, else the tuner class's ``name``
     attribute (its class name if it sets none), never ``module:Class``. A tuner from outside
-    is asked in its own process (:func:`~ffgym.benchmarks.isolation.isolated_class`): the
+    is asked in its own process (:func:`~ffgym.benchmarks.harness.isolation.isolated_class`): the
     harness process never imports code it may have to isolate."""
     if not is_path(load):
         return load
@@ -376,38 +367,6 @@ def controller_digests(spec: JobSpec) -> dict[str, str]:
     return {c: get_controller(c).digest() for c in names}
 
 
-def _changed(recorded: Mapping[str, str], today: Callable[[str], str]) -> list[str]:
-    """The names of ``recorded`` whose digest ``today`` is another, or that are gone."""
-    out = []
-    for name, digest in recorded.items():
-        try:
-            now: str | None = today(name)
-        except FFGymError:
-            now = None
-        if now != digest:
-            out.append(name)
-    return out
-
-
-def changed_controllers(recorded: Mapping[str, str]) -> list[str]:
-    """The controllers of ``recorded`` (a job file's ``controllers_sha256``) whose definition
-    today is not the one the job ran on, or is gone."""
-    return _changed(recorded, lambda name: get_controller(name).digest())
-
-
-def changed_tasks(
-    recorded: Mapping[str, str], task_defs: Mapping[str, Any], suite: str
-) -> list[str]:
-    """The tasks of ``recorded`` (a job file's ``tasks_sha256``) whose definition today (the
-    job's own ``task_defs``, else the named task) is not the one the job ran on, or is gone."""
-
-    def today(name: str) -> str:
-        d = task_defs.get(name)
-        return (get_task(name) if d is None else build_task(name, d, suite)).digest()
-
-    return _changed(recorded, today)
-
-
 def expand(
     suite: Suite,
     tuners: list[str | TunerChoice] | None = None,
@@ -422,7 +381,7 @@ def expand(
     tuner_args: dict[str, dict[str, Any]] | None = None,
 ) -> list[JobSpec]:
     """All jobs of a suite (a shipped one or a file by name:
-    :func:`ffgym.benchmarks.suitefile.get_suite`): entries x tuners x seeds (seeds are
+    :func:`ffgym.benchmarks.harness.suitefile.get_suite`): entries x tuners x seeds (seeds are
     0..seeds-1); ``tasks`` keeps
     only the entries whose training task is listed (a paper method on its paper's paths);
     ``scenario`` None: the suite's;

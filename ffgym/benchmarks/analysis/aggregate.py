@@ -4,7 +4,7 @@ tasks x seeds, COCO's ERT and the solved counts per target, and P(X > Y) between
 The improvements are of the true motion on fresh evaluation noise (the leaderboard's); ERT and
 "solved" are on the measured motion throughout: a job reaches the target -f when one of its
 training runs' encoder-measured objective is (1 - f) x the standard controller's
-encoder-measured evaluation or below (:func:`~ffgym.benchmarks.tables.trials_to_target`).
+encoder-measured evaluation or below (:func:`~ffgym.benchmarks.analysis.tables.trials_to_target`).
 """
 
 from __future__ import annotations
@@ -15,10 +15,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ffgym.benchmarks import stats, tables
-from ffgym.benchmarks.jobresult import JobResult
-from ffgym.benchmarks.stats import Interval
-from ffgym.benchmarks.tables import objective_metric, tuner_key
+from ffgym.benchmarks.analysis import stats, tables
+from ffgym.benchmarks.analysis.jobresult import JobResult
+from ffgym.benchmarks.analysis.stats import Interval
+from ffgym.benchmarks.analysis.tables import objective_metric, tuner_key
 
 TARGETS = (0.02, 0.05, 0.10)  # error reduction against the standard controller, measured
 

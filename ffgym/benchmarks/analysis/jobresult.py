@@ -3,7 +3,7 @@
 :meth:`JobResult.from_json` reads the file's JSON (:meth:`JobResult.load` reads the file) and
 :meth:`JobResult.to_json` gives it back with the same keys in the same order, so
 ``to_json(from_json(d)) == d`` and files on disk keep their bytes. The schema is described in
-:mod:`ffgym.benchmarks.results`. A key the record does not know is an error (writing the record
+:mod:`ffgym.benchmarks.analysis.results`. A key the record does not know is an error (writing the record
 back would drop it). Older files are normalised as loading always did: a job without ``robot``
 ran on ffr14, an evaluation without ``robot`` on the job's robot.
 
@@ -19,7 +19,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ffgym.benchmarks.suites import DEFAULT_ROBOT, changed_controllers, changed_tasks
+from ffgym.benchmarks.analysis.definitions import changed_controllers, changed_tasks
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import ResultsError
 
 JOB_SCHEMA = "ffgym.bench.job/2"
@@ -73,7 +74,7 @@ def _fields(
 
 @dataclass(frozen=True)
 class JobSpecRecord:
-    """The ``job`` part: :meth:`JobSpec.to_dict() <ffgym.benchmarks.suites.JobSpec.to_dict>` and
+    """The ``job`` part: :meth:`JobSpec.to_dict() <ffgym.benchmarks.harness.suites.JobSpec.to_dict>` and
     the job id. ``None`` in the last four fields: absent from the file (``task_defs``: a job on
     named tasks; ``trial_tasks``, ``plant_salt``: a legacy file; ``tracker``: a file from before
     the tracker). ``plant_salt`` is ``public`` or ``private-<hash>``, never a salt."""

@@ -1,6 +1,6 @@
 """The benchmark harness: runs jobs through the one trial loop and evaluates their result.
 
-:func:`run_job` is a pure function of a :class:`~ffgym.benchmarks.suites.JobSpec`: it picks the
+:func:`run_job` is a pure function of a :class:`~ffgym.benchmarks.harness.suites.JobSpec`: it picks the
 job's plant draw (a plant seed derived from the job seed and the plant salt), lets the tuner ask
 for up to ``budget`` trials through :class:`~ffgym.trials.TrialRunner` (identification and
 excitation runs included, each checked, counted and logged), then evaluates the tuner's final
@@ -10,7 +10,7 @@ metrics are of the true motion; the measured ones (what a user sees) are reporte
 Seeds follow :class:`~ffgym.trials.Seeds`, so a rerun with the same salt is bit-identical.
 
 :func:`run_sweep` runs many jobs on local processes (default) or Ray, writes each finished job
-atomically (:mod:`ffgym.benchmarks.results`) and skips finished jobs with ``resume``.
+atomically (:mod:`ffgym.benchmarks.analysis.results`) and skips finished jobs with ``resume``.
 """
 
 from __future__ import annotations
@@ -27,13 +27,13 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks import results as res
-from ffgym.benchmarks.isolation import (
+from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.harness.isolation import (
     IsolatedTuner,
     Isolation,
     TunerProcessError,
 )
-from ffgym.benchmarks.jobs import (
+from ffgym.benchmarks.harness.jobs import (
     isolated_tuner,
     job_seeds,
     job_tuner,
@@ -41,7 +41,7 @@ from ffgym.benchmarks.jobs import (
     resolve_parametrization,
     validate,
 )
-from ffgym.benchmarks.suites import (
+from ffgym.benchmarks.harness.suites import (
     SUMMARY_METRICS,
     Condition,
     JobSpec,
@@ -143,7 +143,7 @@ def not_applicable(cond: Condition, robot: str, seed: int, reason: str) -> dict[
 
 
 def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]:
-    """Run one job and return its result record (schema in :mod:`ffgym.benchmarks.results`).
+    """Run one job and return its result record (schema in :mod:`ffgym.benchmarks.analysis.results`).
 
     The job's plant is the draw ``Seeds(spec.seed, spec.plant_salt).plant`` of its scenario;
     the tuner gets views (:class:`~ffgym.tuning.TaskView`), never a cell, and every
@@ -151,8 +151,8 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     sweep: the job is recorded with ``status: error`` and the message, and the runs it used.
 
     ``isolation``: where it applies (:meth:`Isolation.applies
-    <ffgym.benchmarks.isolation.Isolation.applies>`), the tuner runs in its own process
-    (:mod:`ffgym.benchmarks.isolation`); None: in this one. Under a private plant salt the
+    <ffgym.benchmarks.harness.isolation.Isolation.applies>`), the tuner runs in its own process
+    (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt the
     file records neither the draw nor any noise seed (null), only the truth hash and the salt
     id."""
     t_start = time.perf_counter()
