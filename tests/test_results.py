@@ -149,3 +149,63 @@ def test_write_job_writes_the_record(tmp_path: Path, committed: list[tuple[Path,
     misnamed.write_text(path.read_text())
     with pytest.raises(ResultsError, match="not the job its name says"):
         JobResult.load(misnamed)
+
+
+def test_engine_and_stack_round_trip_and_a_job_of_another_engine_has_changed(
+    committed: list[tuple[Path, dict]],
+) -> None:
+    """A job file records the engine in its plant and the stack beside it (issue 34); a job
+    of another engine counts as a changed definition (a resume reruns it, the report marks it),
+    one from before the engine was recorded does not."""
+    import mujoco
+
+    _, d = next((p, d) for p, d in committed if d.get("plant"))
+    assert JobResult.from_json(copy.deepcopy(d)).changed_definitions == []  # none recorded
+    now = copy.deepcopy(d)
+    now["plant"]["engine"] = mujoco.__version__
+    now["stack"] = {"python": "3.11.7", "mujoco": mujoco.__version__}
+    r = JobResult.from_json(copy.deepcopy(now))
+    assert r.to_json() == now and _text(r.to_json()) == _text(now)
+    assert r.plant is not None and r.plant.engine == mujoco.__version__
+    assert r.changed_definitions == []
+    other = copy.deepcopy(now)
+    other["plant"]["engine"] = "3.0.0"
+    assert JobResult.from_json(other).changed_definitions == ["engine 3.0.0"]
+    bad = copy.deepcopy(now)
+    bad["stack"] = {"mujoco": 4}
+    with pytest.raises(ResultsError, match="stack is not an object"):
+        JobResult.from_json(bad, "job x")
+
+
+def test_report_warns_when_a_table_mixes_engines(
+    committed: list[tuple[Path, dict]], tmp_path: Path
+) -> None:
+    """Two job folders made on different engine versions: ``ffgym report`` prints the warning
+    (stderr, one line) and writes it into the report; one engine: no such warning."""
+    import subprocess
+    import sys
+
+    folder = JOB_FILES[0].parent.parent
+    jobs = sorted((folder / "jobs").glob("*.json"))[:6]
+    for name, engines in (("one", ("4.1.0", "4.1.0")), ("two", ("4.1.0", "4.2.0"))):
+        for k, engine in enumerate(engines):
+            out = tmp_path / name / f"run{k}" / "jobs"
+            out.mkdir(parents=True)
+            for p in jobs[k::2]:
+                d = json.loads(p.read_text())
+                if d.get("plant"):
+                    d["plant"]["engine"] = engine
+                (out / p.name).write_text(_text(d))
+        p = subprocess.run(
+            [sys.executable, "-c", "import sys; from ffgym.cli import main; sys.exit(main())",
+             "report", str(tmp_path / name / "run0"), str(tmp_path / name / "run1"),
+             "--out", str(tmp_path / name / "report")],
+            capture_output=True, text=True, timeout=600,
+        )  # fmt: skip
+        assert p.returncode == 0, p.stderr
+        mixed = [ln for ln in p.stderr.splitlines() if "mix physics engines" in ln]
+        if name == "one":
+            assert mixed == []
+        else:
+            assert len(mixed) == 1 and "MuJoCo 4.1.0: " in mixed[0] and "MuJoCo 4.2.0: " in mixed[0]
+            assert "mix physics engines" in (tmp_path / name / "report" / "README.md").read_text()

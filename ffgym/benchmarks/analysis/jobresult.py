@@ -22,6 +22,7 @@ from typing import Any
 from ffgym.benchmarks.analysis.definitions import changed_controllers, changed_tasks
 from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import ResultsError
+from ffgym.provenance import engine_version
 
 JOB_SCHEMA = "ffgym.bench.job/2"
 #: job files written before the benchmark rules (tuners were told the true motion, the plant was
@@ -186,14 +187,24 @@ class PlantRecord:
     draw: int | None  # None under a private salt (the draw is not recorded)
     truth_sha256: str
     salt: str
+    # the physics engine's version (part of the plant: another engine moves its numbers);
+    # None: a file from before it was recorded
+    engine: str | None = None
 
     @classmethod
     def from_json(cls, d: Any, what: str = "plant") -> PlantRecord:
-        d = _fields(d, what, ("draw", "truth_sha256", "salt"))
-        return cls(d["draw"], d["truth_sha256"], d["salt"])
+        d = _fields(d, what, ("draw", "truth_sha256", "salt"), ("engine",))
+        return cls(d["draw"], d["truth_sha256"], d["salt"], d.get("engine"))
 
     def to_json(self) -> dict[str, Any]:
-        return {"draw": self.draw, "truth_sha256": self.truth_sha256, "salt": self.salt}
+        d = {"draw": self.draw, "truth_sha256": self.truth_sha256, "salt": self.salt}
+        return d if self.engine is None else {**d, "engine": self.engine}
+
+    def changed_engine(self) -> list[str]:
+        """``["engine X"]`` if the job ran on another physics engine than this process's."""
+        if self.engine is None or self.engine == engine_version():
+            return []
+        return [f"engine {self.engine}"]
 
 
 _TRIAL_HEAD = ("trial", "purpose", "task", "seed", "score", "clipped")
@@ -377,6 +388,8 @@ class JobResult:
     tasks_sha256: Mapping[str, str] | None = None
     # ControllerConfig.digest() of each task's named controller; None: a file from before them
     controllers_sha256: Mapping[str, str] | None = None
+    # ffgym.provenance.stack_versions() of the process that ran it; None: a file from before
+    stack: Mapping[str, str] | None = None
 
     @property
     def job_id(self) -> str:
@@ -412,7 +425,8 @@ class JobResult:
         """:attr:`changed_tasks` and :attr:`changed_controllers` (as ``controller NAME``): a
         job with any is not comparable with a rerun (the report marks it, a resume reruns
         it)."""
-        return self.changed_tasks + [f"controller {c}" for c in self.changed_controllers]
+        engine = [] if self.plant is None else self.plant.changed_engine()
+        return self.changed_tasks + [f"controller {c}" for c in self.changed_controllers] + engine
 
     def evaluation(self, condition: str) -> Evaluation | None:
         return next((e for e in self.evals if e.condition == condition), None)
@@ -430,7 +444,7 @@ class JobResult:
             d,
             what,
             _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256"),
+            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256", "stack"),
         )
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
@@ -457,6 +471,7 @@ class JobResult:
             traceback=d.get("traceback"),
             tasks_sha256=_digests(d.get("tasks_sha256"), what),
             controllers_sha256=_digests(d.get("controllers_sha256"), what, "controllers_sha256"),
+            stack=_stack(d.get("stack"), what),
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -485,6 +500,8 @@ class JobResult:
         if self.train_runs is not None:
             d["train_runs"] = self.train_runs
         d["wall_s"] = self.wall_s
+        if self.stack is not None:
+            d["stack"] = dict(self.stack)
         return d
 
     @classmethod
@@ -498,6 +515,14 @@ class JobResult:
         if r.ok and len(r.trials) != r.n_runs:
             raise ResultsError(f"{what}: n_runs = {r.n_runs} but {len(r.trials)} trials logged")
         return r
+
+
+def _stack(d: Any, what: str) -> dict[str, str] | None:
+    if d is None:
+        return None
+    if not isinstance(d, Mapping) or not all(isinstance(v, str) for v in d.values()):
+        raise ResultsError(f"{what}: stack is not an object of package -> version")
+    return {str(k): v for k, v in d.items()}
 
 
 def _digests(d: Any, what: str, key: str = "tasks_sha256") -> dict[str, str] | None:

@@ -386,6 +386,22 @@ def seed_warnings(jobs: Sequence[JobResult]) -> list[str]:
     return out
 
 
+def engine_warnings(jobs: Sequence[JobResult]) -> list[str]:
+    """One line if the jobs ran on more than one physics engine release (as their files
+    record it): another engine moves every plant number, so the tables mix two plants."""
+    engines: dict[str, int] = defaultdict(int)
+    for j in jobs:
+        if j.plant is not None and j.plant.engine is not None:
+            engines[j.plant.engine] += 1
+    if len(engines) < 2:
+        return []
+    counts = ", ".join(f"MuJoCo {e}: {n} jobs" for e, n in sorted(engines.items()))
+    return [
+        f"these results mix physics engines ({counts}): their numbers differ by the engine, "
+        "not only by the tuner; rerun the older jobs on one engine before comparing them"
+    ]
+
+
 # --------------------------------------------------------------------------- everything at once
 
 
@@ -436,8 +452,9 @@ def sections(jobs: Sequence[JobResult]) -> list[Section]:
 
 def build(jobs: Sequence[JobResult]) -> Ranking:
     """The matrix, a section per training task, the across-task statistics per suite and
-    robot, and the seed-set warnings of ``jobs``."""
+    robot, and the seed-set and engine warnings of ``jobs``."""
     head = headline_suite(jobs)
     pairs = sorted({(j.job.suite, j.job.robot) for j in jobs}, key=lambda p: (p[0] != head, p))
     suites = tuple((s, r, suite_stats(jobs, s, r)) for s, r in pairs)
-    return Ranking(matrix(jobs), tuple(sections(jobs)), suites, tuple(seed_warnings(jobs)))
+    warnings = tuple(seed_warnings(jobs) + engine_warnings(jobs))
+    return Ranking(matrix(jobs), tuple(sections(jobs)), suites, warnings)

@@ -51,6 +51,7 @@ from ffgym.benchmarks.harness.suites import (
 from ffgym.cell import RobotCell
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import objective
+from ffgym.provenance import engine_version, stack_versions
 from ffgym.record import FeedforwardSignals, RunRecord
 from ffgym.seeds import PUBLIC_SALT
 from ffgym.tracker import TrackerSpec
@@ -181,6 +182,7 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
             "draw": draw if public else None,
             "truth_sha256": cell.plant.true.digest(),
             "salt": spec.salt_id(),
+            "engine": engine_version(),
         }
         out["tasks_sha256"] = task_digests(spec)
         out["controllers_sha256"] = controller_digests(spec)
@@ -239,6 +241,7 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     if tuner is not None and tuner.train_runs is not None:
         out["train_runs"] = int(tuner.train_runs)
     out["wall_s"] = time.perf_counter() - t_start
+    out["stack"] = stack_versions()  # what the numbers were made with
     return out
 
 
