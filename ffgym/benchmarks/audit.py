@@ -48,6 +48,7 @@ def _parser() -> argparse.ArgumentParser:
 
 def _jobs(paths: list[Path]) -> list[dict[str, Any]]:
     from ffgym.benchmarks import results
+    from ffgym.benchmarks.isolation.integrity import verify
     from ffgym.errors import ResultsError
 
     jobs: list[dict[str, Any]] = []
@@ -55,6 +56,8 @@ def _jobs(paths: list[Path]) -> list[dict[str, Any]]:
         if p.is_dir():
             jobs += results.load_jobs([p])
         elif p.is_file():
+            if p.parent.name == "jobs":  # a job file of a sweep: its digest is checked
+                verify(p.parent.parent, only=[p])
             jobs.append(results.load_job(p))
         else:
             raise ResultsError(f"no results directory or job file {p}")

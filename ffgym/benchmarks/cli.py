@@ -5,6 +5,7 @@
                 [--check FILE [--allow-missing]]
                 [--plant-salt SALT] [--tuner-arg NAME.KEY=VALUE ...]
                 [--isolate | --no-isolate] [--tuner-timeout S] [--tuner-memory MB]
+                [--tuner-scratch MB] [--tuner-max-reply MB] [--weak-isolation]
     ffgym report DIR [DIR ...] --out FOLDER [--html] [--write-check FILE --tolerance PCT]
 
 Exit codes: 0 ok; 1 a job failed or ``--check`` failed (a regression, an entry missing from
@@ -152,6 +153,7 @@ def _add_isolation(p: argparse.ArgumentParser) -> None:
         DEFAULT_MEMORY_MB,
         DEFAULT_TIMEOUT_S,
     )
+    from ffgym.benchmarks.isolation.config import DEFAULT_MAX_REPLY_MB, DEFAULT_SCRATCH_MB
 
     p.add_argument(
         "--isolate",
@@ -186,6 +188,29 @@ def _add_isolation(p: argparse.ArgumentParser) -> None:
         help="isolated tuners: address-space limit of the tuner process "
         f"(default {DEFAULT_MEMORY_MB}; 0: none)",
     )
+    p.add_argument(
+        "--tuner-scratch",
+        type=_megabytes,
+        default=DEFAULT_SCRATCH_MB,
+        metavar="MB",
+        help="sealed tuners: size of the scratch folder, the only place the tuner can write, "
+        f"and of the largest file it may write (default {DEFAULT_SCRATCH_MB})",
+    )
+    p.add_argument(
+        "--tuner-max-reply",
+        type=_megabytes,
+        default=DEFAULT_MAX_REPLY_MB,
+        metavar="MB",
+        help="isolated tuners: the largest reply read from the tuner process; a longer one "
+        f"fails the job before it is read (default {DEFAULT_MAX_REPLY_MB})",
+    )
+    p.add_argument(
+        "--weak-isolation",
+        action="store_true",
+        help="under a private salt, run the tuners even where they cannot be sealed "
+        "(no bubblewrap): namespaces only, or a plain process; every job file and the report "
+        "record it (default: such a sweep is refused, exit 2)",
+    )
 
 
 def _seconds(text: str) -> float:
@@ -209,30 +234,26 @@ def _megabytes(text: str) -> int:
 
 
 def _isolation(args: argparse.Namespace, jobs: Sequence[JobSpec]) -> Isolation:
-    """The sweep's isolation policy; one warning line where it cannot hide the salt."""
-    from ffgym.benchmarks.isolation import Isolation, namespace_prefix
-    from ffgym.seeds import PUBLIC_SALT
+    """The sweep's isolation policy: the tuners never see the check file (nor ``--out``: the
+    sweep adds it). Under a private salt a tuner that cannot be sealed is refused before any
+    run (exit 2), unless ``--weak-isolation``."""
+    from ffgym.benchmarks.isolation import Isolation
 
     iso = Isolation(
         mode={None: "auto", True: "on", False: "off"}[args.isolate],
         timeout_s=args.tuner_timeout,
         job_timeout_s=args.tuner_job_timeout,
         memory_mb=args.tuner_memory or None,
+        weak=args.weak_isolation,
+        scratch_mb=args.tuner_scratch or DEFAULT_SCRATCH_MB,
+        max_reply_mb=args.tuner_max_reply or DEFAULT_MAX_REPLY_MB,
     )
-    private = [j for j in jobs if j.plant_salt != PUBLIC_SALT]
-    if any(iso.applies(j.tuner_load, False) for j in private) and namespace_prefix() is None:
-        print(
-            "ffgym bench: warning: this machine offers no user namespaces (util-linux unshare); "
-            "an isolated tuner can read this process's command line and environment, so pass "
-            "the private salt only where no tuner runs (docs/benchmark-rules.md)",
-            file=sys.stderr,
-        )
-    return iso
+    return iso.for_sweep([str(args.check)] if args.check else [], [j.tuner_load for j in jobs])
 
 
 def bench_main(argv: Sequence[str]) -> int:
     from ffgym.benchmarks import harness, results
-    from ffgym.benchmarks.gate import gate
+    from ffgym.benchmarks.gate import gate, read_check
     from ffgym.benchmarks.suitefile import get_suite
     from ffgym.benchmarks.suites import expand, tuner_args
     from ffgym.seeds import plant_salt
@@ -258,6 +279,12 @@ def bench_main(argv: Sequence[str]) -> int:
         raise FFGymError(f"check file {args.check} does not exist")
     if args.allow_missing and args.check is None:
         raise FFGymError("--allow-missing needs --check FILE")
+    # the committed numbers are read before any tuner runs; the verdict is on this process's
+    # results (resumed jobs: read back, digests checked), never on files a tuner could reach
+    entries = read_check(args.check) if args.check is not None else None
+    ran: dict[str, JobResult] = {}
+    resumed = (args.resume or args.retry_failed) and any((args.out / "jobs").glob("[!.]*.json"))
+    finished = results.load_results([args.out]) if resumed else []
     outcome = harness.run_sweep(
         jobs,
         args.out,
@@ -269,9 +296,11 @@ def bench_main(argv: Sequence[str]) -> int:
         retry_failed=args.retry_failed,
         mix=args.mix,
         isolation=_isolation(args, jobs),
+        on_job=lambda r: ran.update({r["job"]["job_id"]: results.as_results([r])[0]}),
     )
     ids = {j.job_id for j in jobs}
-    done = [j for j in results.load_results([args.out]) if j.job_id in ids]
+    before = {j.job_id: j for j in finished if j.job_id in ids}
+    done = sorted({**before, **ran}.values(), key=lambda j: j.job_id)
     print(
         f"suite {suite.name}: {outcome.total} jobs ({outcome.ran} run, {outcome.skipped} "
         f"already finished), {len(outcome.failed)} failed; results in {args.out}"
@@ -283,7 +312,7 @@ def bench_main(argv: Sequence[str]) -> int:
         print(f"FAILED {jid}: {err}")
         code = 1
     if args.check is not None:
-        verdict = gate(done, args.check, allow_missing=args.allow_missing)
+        verdict = gate(done, args.check, allow_missing=args.allow_missing, entries=entries)
         for f in verdict.failures:
             print(f.line)
         print(verdict.summary(args.check))

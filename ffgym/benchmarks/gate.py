@@ -169,7 +169,15 @@ def write_check(jobs: _Jobs, path: Path, tolerance_pct: float) -> int:
     return len(entries)
 
 
-def _entries(path: Path) -> list[tuple[_EntryKey, float, float, int | None, str]]:
+_Entries = list[tuple[_EntryKey, float, float, int | None, str]]
+
+
+def read_check(path: Path) -> _Entries:
+    """The entries of a check file (read before a sweep: :func:`gate` takes them)."""
+    return _entries(path)
+
+
+def _entries(path: Path) -> _Entries:
     d = read_json(path)
     if not isinstance(d, dict) or d.get("schema") != CHECK_SCHEMA or "entries" not in d:
         raise ResultsError(f"check file {path} is not of schema {CHECK_SCHEMA}")
@@ -234,11 +242,14 @@ def _verdict(
     return None
 
 
-def gate(jobs: _Jobs, path: Path, allow_missing: bool = False) -> CheckOutcome:
-    """Check ``jobs`` against the committed numbers in ``path`` (all metrics: lower is better).
-    Fails closed, one :class:`Failure` per failing entry (module docstring). A check file none
-    of whose entries is in the run is a :class:`~ffgym.errors.ConfigError` (the wrong file)."""
-    entries = _entries(path)
+def gate(
+    jobs: _Jobs, path: Path, allow_missing: bool = False, entries: _Entries | None = None
+) -> CheckOutcome:
+    """Check ``jobs`` against the committed numbers in ``path`` (all metrics: lower is better;
+    ``entries``: those of :func:`read_check`, read before the sweep). Fails closed, one
+    :class:`Failure` per failing entry (module docstring). A check file none of whose entries
+    is in the run is a :class:`~ffgym.errors.ConfigError` (the wrong file)."""
+    entries = _entries(path) if entries is None else entries
     groups = _by_group(as_results(jobs))
     failures: list[Failure] = []
     missing: list[str] = []

@@ -33,6 +33,8 @@ from ffgym.benchmarks.isolation import (
     Isolation,
     TunerProcessError,
 )
+from ffgym.benchmarks.isolation.checks import ReportError, count, one_line
+from ffgym.benchmarks.isolation.integrity import Manifest, preload
 from ffgym.benchmarks.jobs import (
     isolated_tuner,
     job_seeds,
@@ -224,10 +226,14 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
         if isinstance(e, TunerProcessError):  # its line names the call and the tuner's place
             where = ""
-        out["error"] = msg + where
+        out["error"] = one_line(msg + where)  # a tuner's text: never a forged line
         out["traceback"] = traceback.format_exc()  # the whole story, beside the one line
         out["evals"] = []
     finally:
+        if not public:  # how the tuner of a private-salt job was held (a weaker mode shows)
+            out["isolation"] = (
+                tuner.isolation() if isinstance(tuner, IsolatedTuner) else "in-process"
+            )
         if isinstance(tuner, IsolatedTuner):
             tuner.close()
     if not public:  # the evaluation noise seeds stay in this process
@@ -236,8 +242,13 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     out["n_runs"] = runner.used if runner is not None else 0
     out["n_refused"] = runner.refused if runner is not None else 0
     # tuners trained offline (RL policies) report the plant runs their training used
-    if tuner is not None and tuner.train_runs is not None:
-        out["train_runs"] = int(tuner.train_runs)
+    try:
+        runs = None if tuner is None else count(tuner.train_runs, "train_runs")
+    except ReportError as e:
+        runs = None
+        out.update(status="error", error=str(e), evals=[])
+    if runs is not None:
+        out["train_runs"] = runs
     out["wall_s"] = time.perf_counter() - t_start
     return out
 
@@ -365,6 +376,10 @@ def run_sweep(
     ids = [j.job_id for j in jobs]
     if len(set(ids)) != len(ids):
         raise ConfigError("the sweep lists a job twice")
+    if isolation is not None:  # the tuner sees neither --out nor the harness's folders
+        isolation = isolation.for_sweep([str(out)], [j.tuner_load for j in jobs])
+    if isolation is not None and jobs:  # all the harness imports, before any tuner starts
+        preload(lambda: make_cell(jobs[0]).run("standard"))
     validate(jobs, isolation)
     if executor not in ("local", "ray"):
         raise ConfigError(f"unknown executor {executor!r}; known: local, ray")
@@ -391,12 +406,14 @@ def run_sweep(
             f"{out} already holds {len(finished & set(ids))} of these jobs; "
             "pass --resume to continue the sweep, or choose another --out"
         )
+    sums = Manifest(out)  # the digests of the job files, each recorded as it is written
     res.write_json(
         manifest,
         {
             "schema": res.SWEEP_SCHEMA,
             "jobs": sorted(set(known) | set(ids)),
             "specs": specs | {j.job_id: j.to_dict() for j in jobs},
+            **sums.marker(),
         },
     )
     todo = [j for j in jobs if j.job_id not in finished]
@@ -410,7 +427,7 @@ def run_sweep(
             else _local(todo, workers, isolation)
         )
         for result in stream:
-            res.write_job(out, result)
+            res.write_job(out, result, before=sums.record)
             if result["status"] != "ok":
                 failed.append(result["job"]["job_id"])
             if on_job:
@@ -422,7 +439,8 @@ def run_sweep(
             bar.update(1)
     finally:
         bar.close()
-    jobs_on_disk = res.load_jobs([out])
+        sums.close()
+    jobs_on_disk = res.load_jobs([out])  # checked against the manifest's digests
     res.write_tables(out, jobs_on_disk)
     failed_all = sorted(
         {

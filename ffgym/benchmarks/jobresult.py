@@ -376,6 +376,8 @@ class JobResult:
     tasks_sha256: Mapping[str, str] | None = None
     # ControllerConfig.digest() of each task's named controller; None: a file from before them
     controllers_sha256: Mapping[str, str] | None = None
+    # how a private-salt job's tuner was held: sealed[+landlock], a weaker mode, in-process
+    isolation: str | None = None
 
     @property
     def job_id(self) -> str:
@@ -429,7 +431,7 @@ class JobResult:
             d,
             what,
             _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256"),
+            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256", "isolation"),
         )
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
@@ -456,6 +458,7 @@ class JobResult:
             traceback=d.get("traceback"),
             tasks_sha256=_digests(d.get("tasks_sha256"), what),
             controllers_sha256=_digests(d.get("controllers_sha256"), what, "controllers_sha256"),
+            isolation=d.get("isolation"),
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -483,6 +486,8 @@ class JobResult:
             d["n_refused"] = self.n_refused
         if self.train_runs is not None:
             d["train_runs"] = self.train_runs
+        if self.isolation is not None:
+            d["isolation"] = self.isolation
         d["wall_s"] = self.wall_s
         return d
 
@@ -494,6 +499,9 @@ class JobResult:
         r = cls.from_json(read_json(path), what)
         if r.job_id != Path(path).stem:
             raise ResultsError(f"{what} holds job {r.job_id!r}, not the job its name says")
+        runs = r.train_runs
+        if runs is not None and (isinstance(runs, bool) or not isinstance(runs, int) or runs < 0):
+            raise ResultsError(f"{what}: train_runs = {runs!r} is not a count of runs")
         if r.ok and len(r.trials) != r.n_runs:
             raise ResultsError(f"{what}: n_runs = {r.n_runs} but {len(r.trials)} trials logged")
         return r

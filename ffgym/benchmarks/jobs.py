@@ -135,6 +135,10 @@ def validate(jobs: Iterable[JobSpec], isolation: Isolation | None = None) -> Non
     parametrisations, and every task's reference on its robot (reachable, within the joint
     speeds: what ``ffgym run`` checks first)."""
     jobs = list(jobs)
+    if isolation is not None and any(
+        isolation.applies(j.tuner_load, False) for j in jobs if j.plant_salt != PUBLIC_SALT
+    ):
+        isolation.check_private()  # fail closed: no private-salt tuner runs unsealed
     classes: dict[str, type[Tuner]] = {}
     for j in jobs:
         key = repr((j.tuner_load, j.tuner_args, j.plant_salt == PUBLIC_SALT))

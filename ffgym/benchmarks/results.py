@@ -48,12 +48,13 @@ import json
 import math
 import os
 import secrets
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
 import pandas as pd
 
+from ffgym.benchmarks.isolation.integrity import verify
 from ffgym.benchmarks.jobresult import (
     JOB_SCHEMA,
     LEGACY_JOB_SCHEMAS,
@@ -138,12 +139,25 @@ def job_path(out: Path, job_id: str) -> Path:
     return Path(out) / "jobs" / f"{job_id}.json"
 
 
-def write_job(out: Path, result: JobResult | Mapping[str, Any]) -> Path:
-    """Write one job file; a result dict (the harness's) goes through :class:`JobResult`, so
-    every file has the record's keys in the record's order."""
+def job_text(result: JobResult | Mapping[str, Any]) -> tuple[str, str]:
+    """(job id, the text of its job file); a result dict (the harness's) goes through
+    :class:`JobResult`, so every file has the record's keys in the record's order."""
     r = as_results([result])[0]
-    p = job_path(out, r.job_id)
-    write_json(p, r.to_json())
+    return r.job_id, json.dumps(_clean(r.to_json()), indent=1, allow_nan=False) + "\n"
+
+
+def write_job(
+    out: Path,
+    result: JobResult | Mapping[str, Any],
+    before: Callable[[Path, str], None] | None = None,
+) -> Path:
+    """Write one job file (:func:`job_text`); ``before(path, text)`` is called first (the
+    sweep's manifest records the file's digest before the file exists)."""
+    job_id, text = job_text(result)
+    p = job_path(out, job_id)
+    if before is not None:
+        before(p, text)
+    atomic_write_text(p, text)
     return p
 
 
@@ -166,6 +180,7 @@ def finished_ids(out: Path) -> set[str]:
     folder = Path(out) / "jobs"
     if not folder.is_dir():
         return set()
+    verify(out)
     jobs = [JobResult.load(p) for p in sorted(folder.glob("[!.]*.json"))]
     return {j.job_id for j in jobs if not j.is_legacy and not j.changed_definitions}
 
@@ -186,6 +201,7 @@ def load_results(dirs: Iterable[Path]) -> list[JobResult]:
             raise ResultsError(
                 f"results directory {d} has no job results (expected {folder}/*.json)"
             )
+        verify(d)  # a job file changed since the sweep wrote it is refused
         for p in files:
             job = JobResult.load(p)
             if job.job_id in seen:

@@ -24,7 +24,8 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.isolation import wire
+from ffgym.benchmarks.isolation import seal, wire
+from ffgym.benchmarks.isolation.checks import one_line
 from ffgym.benchmarks.isolation.wire import SIGNALS, declared_keys
 from ffgym.record import FeedforwardSignals
 from ffgym.tuning import Trial, Tuner, TuningContext
@@ -49,10 +50,21 @@ def _die_with_parent() -> None:
         pass
 
 
-def _limit_memory(mb: int | None) -> None:
-    if mb is not None:
-        n = int(mb) << 20
-        resource.setrlimit(resource.RLIMIT_AS, (n, n))
+def _limit(limits: dict[str, Any]) -> bool:
+    """Limit this process before it imports tuner code: address space, CPU seconds, file
+    size, processes (hard limits: it cannot raise them again), and in a sealed process the
+    Landlock layer (:mod:`.seal`). Whether Landlock is on."""
+    mb = limits.get("memory_mb")
+    caps = {
+        resource.RLIMIT_AS: None if mb is None else int(mb) << 20,
+        resource.RLIMIT_CPU: limits.get("cpu_s"),
+        resource.RLIMIT_FSIZE: None if limits.get("file_mb") is None else limits["file_mb"] << 20,
+        resource.RLIMIT_NPROC: limits.get("procs"),
+    }
+    for what, n in caps.items():
+        if n is not None:
+            resource.setrlimit(what, (int(n), int(n)))
+    return bool(limits.get("landlock")) and seal.landlock_scratch_only()
 
 
 def _signals(ff: Any, call: str) -> list[bytes]:
@@ -69,6 +81,7 @@ class Session:
         self.ctx: TuningContext | None = None
         self.trial: Trial | None = None  # the last trial asked for: tell() gets it back
         self.received = wire.Receiver()
+        self.landlock: bool | None = None  # None: not limited yet
 
     def train_runs(self) -> int | None:
         v = getattr(self.tuner, "train_runs", None)
@@ -113,19 +126,23 @@ class Session:
     def _init(self, head: dict[str, Any], parts: list[bytes]) -> dict[str, Any]:
         from ffgym.baselines.registry import make_tuner
 
-        sys.path[:] = [str(p) for p in head["sys_path"]]
-        _limit_memory(head.get("memory_mb"))
+        self._limited(head)
         args = self.received.load(parts)
         self.tuner = t = make_tuner(str(head["tuner"]), **args)
         keys = declared_keys()
         return {
+            "landlock": self.landlock,
             "declared": {k: _plain(getattr(type(t), k)) for k in keys},
             "instance": {k: _plain(getattr(t, k)) for k in keys},
         }
 
-    def _warm(self, head: dict[str, Any]) -> dict[str, Any]:
+    def _limited(self, head: dict[str, Any]) -> None:
         sys.path[:] = [str(p) for p in head["sys_path"]]
-        _limit_memory(head.get("memory_mb"))
+        if self.landlock is None:
+            self.landlock = _limit(dict(head["limits"]))
+
+    def _warm(self, head: dict[str, Any]) -> dict[str, Any]:
+        self._limited(head)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             for name in head["modules"]:
@@ -155,7 +172,7 @@ class Session:
 
 def _error(e: BaseException) -> dict[str, Any]:
     tb = traceback.extract_tb(e.__traceback__)
-    msg = " ".join(str(e).split())[:400]
+    msg = one_line(e, 400)
     return {
         "ok": False,
         "error": type(e).__name__,

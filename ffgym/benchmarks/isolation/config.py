@@ -1,13 +1,16 @@
-"""What an isolated tuner process gets: its limits, its environment, its namespaces.
+"""What an isolated tuner process gets: its limits, its environment, its world.
 
 :class:`Isolation` is the policy of a sweep (plain data: it travels to worker processes and Ray
 tasks with the job specs). The tuner process is started with ``subprocess`` (a fresh
-interpreter, never a fork of a process that holds a plant) by :func:`command`: where Linux user
-namespaces are available, through util-linux ``unshare`` in its own user, PID, mount and network
-namespace (it sees only its own processes under a fresh ``/proc``, and no network but its own
-loopback), and ``setpriv --pdeathsig`` so it dies with the harness. :func:`child_env` is the
-user's environment without ffgym's own variables (the plant salt) and without any variable that
-holds a private salt, with every thread pool bounded to one thread.
+interpreter, never a fork of a process that holds a plant) by :func:`command`, at the strongest
+:func:`level` the machine offers: ``sealed`` (:mod:`.seal`: bubblewrap's read-only root with
+only its scratch folder writable, its own namespaces, Landlock inside), else ``namespaces``
+(util-linux ``unshare``: its own user, PID, mount and network namespaces, but the harness's
+filesystem writable), else ``process`` (a plain child process). Under a private salt only
+``sealed`` is run, unless the sweep asks for less (``weak``, ``--weak-isolation``), which every
+job file then records (:func:`record`). :func:`child_env` is the user's environment without
+ffgym's own variables (the plant salt) and without any variable that holds a private salt,
+with every thread pool bounded to one thread.
 """
 
 from __future__ import annotations
@@ -17,7 +20,7 @@ import os
 import shutil
 import subprocess
 import sys
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from ffgym.errors import ConfigError
 
@@ -27,6 +30,14 @@ DEFAULT_TIMEOUT_S = 300.0
 DEFAULT_JOB_TIMEOUT_S = 3600.0
 #: address space of the tuner process, MB (the largest shipped tuner peaks near 1 GB)
 DEFAULT_MEMORY_MB = 8192
+#: the size of a sealed tuner's scratch folder (and the largest file it may write), MB
+DEFAULT_SCRATCH_MB = 512
+#: the largest reply a tuner may send, MB (a long task's three signals are a few MB)
+DEFAULT_MAX_REPLY_MB = 256
+#: processes (threads included) a tuner process may start
+DEFAULT_MAX_PROCS = 256
+#: isolation levels, strongest first; only the first holds a tuner under a private salt
+LEVELS = ("sealed", "namespaces", "process")
 #: thread pools of numerical libraries, bounded in the tuner process (2-core machines are shared)
 THREAD_VARS = (
     "OMP_NUM_THREADS",
@@ -50,7 +61,13 @@ class Isolation:
     for development), ``auto`` (isolated when the tuner is not one of ffgym's registered tuners,
     or the job is under a private plant salt). ``timeout_s``: wall-clock seconds per call,
     ``job_timeout_s``: seconds of all calls of a job together, ``memory_mb``: address-space limit
-    of the tuner process (None: none), ``namespaces``: use Linux namespaces where available.
+    of the tuner process (None: none), ``namespaces``: use Linux namespaces where available,
+    ``seal``: seal where available (:mod:`.seal`), ``weak``: run a private-salt job's tuner
+    even where it cannot be sealed (recorded in the job file), ``scratch_mb``: its scratch
+    folder's size and the largest file it may write, ``max_reply_mb``: the largest reply read
+    from it, ``max_procs``: processes it may start; ``hide``: harness paths it must not see
+    even inside an import root (``--out``, the check file), ``files``: folders of
+    ``file.py:Class`` tuners it may read (set by the sweep: :func:`for_sweep`).
     """
 
     mode: str = "auto"
@@ -58,6 +75,13 @@ class Isolation:
     job_timeout_s: float = DEFAULT_JOB_TIMEOUT_S
     memory_mb: int | None = DEFAULT_MEMORY_MB
     namespaces: bool = True
+    seal: bool = True
+    weak: bool = False
+    scratch_mb: int = DEFAULT_SCRATCH_MB
+    max_reply_mb: int = DEFAULT_MAX_REPLY_MB
+    max_procs: int = DEFAULT_MAX_PROCS
+    hide: tuple[str, ...] = ()
+    files: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -66,6 +90,8 @@ class Isolation:
             raise ConfigError("tuner timeouts must be positive seconds")
         if self.memory_mb is not None and self.memory_mb < 64:
             raise ConfigError(f"--tuner-memory {self.memory_mb} MB is too small (>= 64)")
+        if self.scratch_mb < 1 or self.max_reply_mb < 1 or self.max_procs < 1:
+            raise ConfigError("scratch, reply and process limits must be >= 1")
 
     def applies(self, tuner: str, salt_is_public: bool) -> bool:
         """Whether the job of ``tuner`` (what the registry loads) runs isolated."""
@@ -74,6 +100,35 @@ class Isolation:
         from ffgym.baselines.registry import TUNERS
 
         return tuner not in TUNERS or not salt_is_public
+
+    def for_sweep(self, hide: list[str], loads: list[str]) -> Isolation:
+        """This policy with the sweep's hidden paths and the folders of its file tuners."""
+        from ffgym.benchmarks.isolation.seal import file_dirs
+
+        h = tuple(dict.fromkeys([*self.hide, *(os.path.abspath(p) for p in hide)]))
+        f = tuple(dict.fromkeys([*self.files, *file_dirs(loads)]))
+        return replace(self, hide=h, files=f)
+
+    def level(self) -> str:
+        """The strongest isolation this machine offers this policy (:data:`LEVELS`)."""
+        from ffgym.benchmarks.isolation.seal import missing
+
+        if self.seal and missing() is None:
+            return "sealed"
+        return "namespaces" if self.namespaces and namespace_prefix() else "process"
+
+    def check_private(self) -> None:
+        """Fail closed: a ConfigError (one line naming what is missing) if a private-salt
+        tuner would run unsealed and the sweep did not ask for that (``weak``)."""
+        if self.weak or self.level() == "sealed":
+            return
+        from ffgym.benchmarks.isolation.seal import missing
+
+        why = missing() if self.seal else "sealing is switched off"
+        raise ConfigError(
+            f"cannot seal the tuner processes under a private plant salt: {why}; "
+            "pass --weak-isolation to run them unsealed (every job file records it)"
+        )
 
 
 def child_env(secrets: tuple[str, ...] = ()) -> dict[str, str]:
@@ -128,10 +183,17 @@ def namespace_prefix() -> tuple[str, ...] | None:
     return prefix if r.returncode == 0 else None
 
 
-def command(iso: Isolation, fd: int) -> tuple[list[str], bool]:
+def command(iso: Isolation, fd: int) -> tuple[list[str], str]:
     """The tuner process's command line (it names neither the salt nor the output folder: only
-    the interpreter, the module and the number of its socket) and whether it runs in its own
-    namespaces."""
-    prefix = namespace_prefix() if iso.namespaces else None
+    the sealing, the interpreter, the module and the number of its socket) and its level."""
+    from ffgym.benchmarks.isolation import seal
+
     cmd = [sys.executable, "-m", "ffgym.benchmarks.isolation.child", str(fd)]
-    return ([*prefix, *cmd], True) if prefix else (cmd, False)
+    level = iso.level()
+    if level == "sealed":
+        bwrap = seal.bwrap_path()
+        assert bwrap is not None
+        pre = seal.prefix(bwrap, sys.path, iso.scratch_mb, iso.hide, iso.files)
+        return [*pre, *cmd], level
+    prefix = namespace_prefix() if level == "namespaces" else None
+    return ([*prefix, *cmd] if prefix else cmd), level

@@ -1,9 +1,12 @@
 """The tuner process of one job: started, called within its limits, ended.
 
 :class:`TunerProcess` starts ``python -m ffgym.benchmarks.isolation.child`` with ``subprocess``
-(a fresh interpreter, never a fork of a process that holds a plant), in its own namespaces where
-the machine offers them (:func:`~.config.command`), in a fresh empty folder, with the
-environment of :func:`~.config.child_env`; a socket pair is its only link to the harness. Each
+(a fresh interpreter, never a fork of a process that holds a plant), sealed where the machine
+offers it (:func:`~.config.command`, :mod:`.seal`), in a fresh empty folder, with the
+environment of :func:`~.config.child_env`; a socket pair is its only link to the harness, and
+what it prints comes to the harness's stderr one sanitised line at a time, prefixed, at most
+:data:`MAX_OUTPUT` bytes per process. Its replies are read up to ``max_reply_mb`` (a longer one
+is refused before it is read) and the counts it reports are checked (:mod:`.checks`). Each
 :meth:`TunerProcess.call` has a wall-clock limit (:class:`~.config.Isolation`); a call that times
 out, a process that dies, exits or sends a malformed reply, and an exception of the tuner all
 raise :class:`TunerProcessError` with one line naming the call and why, and the process is ended
@@ -24,15 +27,20 @@ import socket
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.isolation import wire
+from ffgym.benchmarks.isolation import seal, wire
+from ffgym.benchmarks.isolation.checks import ReportError, count, one_line
 from ffgym.benchmarks.isolation.config import Isolation, command
 from ffgym.errors import FFGymError
+
+#: bytes of a tuner process's output forwarded to the harness's stderr (the rest is dropped)
+MAX_OUTPUT = 1 << 20
 
 
 class TunerProcessError(FFGymError):
@@ -66,17 +74,23 @@ class TunerProcess:
         self.warmed_for: str | None = None  # a spare that imported this tuner's modules
         self.pending = 0  # replies to messages sent without waiting (post)
         self.spent = 0.0  # seconds of tuner calls so far (the job's cap)
-        self.train_runs: Any = None  # the tuner's train_runs, as of its last reply
+        self.train_runs: int | None = None  # the tuner's train_runs, as of its last reply
+        self.landlock = False  # its Landlock layer is on (it said so after init)
         self.sender = wire.Sender()
         self.cwd = tempfile.mkdtemp(prefix="ffgym-tuner-")
         ours, theirs = socket.socketpair()
-        cmd, self.namespaced = command(iso, theirs.fileno())
+        cmd, self.level = command(iso, theirs.fileno())
+        self.namespaced = self.level != "process"
+        if self.level == "sealed":
+            env = seal.child_env(env, sys.path)
         try:
             self.proc: subprocess.Popen[bytes] | None = subprocess.Popen(
                 cmd,
                 cwd=self.cwd,
                 env=env,
                 stdin=subprocess.DEVNULL,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
                 pass_fds=(theirs.fileno(),),
                 start_new_session=True,  # its own process group: ended as one
             )
@@ -87,6 +101,36 @@ class TunerProcess:
         finally:
             theirs.close()
         self.sock = ours
+        threading.Thread(target=self._forward, daemon=True).start()
+
+    def _forward(self) -> None:
+        """The tuner's prints on the harness's stderr: one sanitised, prefixed line each."""
+        assert self.proc is not None and self.proc.stdout is not None
+        out, left = self.proc.stdout, MAX_OUTPUT
+        for raw in iter(lambda: out.readline(4096), b""):
+            if left > 0:
+                left -= len(raw)
+                line = one_line(raw.decode(errors="replace"))
+                more = " [more output of this tuner dropped]" if left <= 0 else ""
+                print(f"[tuner {one_line(self.load, 80) or '?'}] {line}{more}", file=sys.stderr)
+
+    def sys_path(self) -> list[str]:
+        """The tuner's import path: what the harness could import ('' made absolute), under
+        the names a sealed process sees."""
+        if self.level == "sealed":
+            return seal.child_path(sys.path)
+        return [os.path.abspath(p) if p else os.getcwd() for p in sys.path]
+
+    def limits(self) -> dict[str, Any]:
+        """What the tuner process limits itself to before it imports tuner code."""
+        iso = self.iso
+        return {
+            "memory_mb": iso.memory_mb,
+            "cpu_s": int(iso.job_timeout_s) + 60,
+            "file_mb": iso.scratch_mb,
+            "procs": iso.max_procs,
+            "landlock": self.level == "sealed",
+        }
 
     def alive(self) -> bool:
         return self.proc is not None and self.proc.poll() is None
@@ -103,10 +147,11 @@ class TunerProcess:
         try:
             self.sock.settimeout(max(limit, 1e-3))
             wire.send(self.sock, {"op": op, **head}, parts)
+            most = self.iso.max_reply_mb << 20
             for _ in range(self.pending):  # what it did before this job (a spare's warm-up)
-                wire.recv(self.sock, t0 + limit, self.alive)
+                wire.recv(self.sock, t0 + limit, self.alive, most)
             self.pending = 0
-            reply, blobs = wire.recv(self.sock, t0 + limit, self.alive)
+            reply, blobs = wire.recv(self.sock, t0 + limit, self.alive, most)
             arrays = [wire.bytes_array(b) for b in blobs]
         except (wire.Timeout, TimeoutError):
             self.kill()
@@ -130,7 +175,11 @@ class TunerProcess:
             ) from None
         finally:
             self.spent += time.monotonic() - t0
-        self.train_runs = reply.get("train_runs")
+        try:
+            self.train_runs = count(reply.get("train_runs"), "train_runs")
+        except ReportError as e:
+            self.kill()
+            raise TunerProcessError(f"{e} (in its reply to {name})") from None
         if reply.get("ok") is not True:
             raise TunerProcessError(self._failure(name, reply))
         return reply, arrays
@@ -146,9 +195,9 @@ class TunerProcess:
                 self.kill()
 
     def _failure(self, name: str, reply: dict[str, Any]) -> str:
-        err, msg = str(reply.get("error", "?")), str(reply.get("message", ""))
+        err, msg = one_line(reply.get("error", "?"), 80), one_line(reply.get("message", ""))
         detail = f"{err}: {msg}" if msg else err
-        where = f" ({reply['where']})" if reply.get("where") else ""
+        where = f" ({one_line(reply['where'], 120)})" if reply.get("where") else ""
         if err == "MemoryError":
             mb = self.iso.memory_mb
             limit = "" if mb is None else f" under --tuner-memory {mb} MB"
@@ -245,14 +294,9 @@ def warm_spare(process: TunerProcess, used: int) -> None:
     if not isinstance(names, list) or len(names) > 50_000:
         raise TunerProcessError("the tuner process sent a malformed reply to modules()")
     ok = [n for n in names if isinstance(n, str) and all(p.isidentifier() for p in n.split("."))]
-    head = {"sys_path": sys_path(), "memory_mb": process.iso.memory_mb, "modules": ok}
     if _warm is not None:
         _warm.kill()
     _warm = TunerProcess(process.iso, dict(process.key[1]), process.key)
-    _warm.post("warm", head)
+    _warm.post("warm", {"sys_path": _warm.sys_path(), "limits": _warm.limits(), "modules": ok})
     _warm.warmed_for = process.load
 
-
-def sys_path() -> list[str]:
-    # the tuner imports what the harness could import; '' (the harness's folder) made absolute
-    return [os.path.abspath(p) if p else os.getcwd() for p in sys.path]

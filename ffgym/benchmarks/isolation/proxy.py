@@ -22,9 +22,10 @@ from ffgym.benchmarks.isolation.process import (
     TunerProcessError,
     acquire,
     start_spare,
-    sys_path,
     warm_spare,
 )
+from ffgym.benchmarks.isolation.checks import one_line
+from ffgym.benchmarks.isolation.seal import child_load
 from ffgym.benchmarks.isolation.wire import SIGNALS, declared_keys
 from ffgym.record import FeedforwardSignals, MeasuredRun
 from ffgym.tuning import TaskView, Trial, Tuner, TuningContext
@@ -45,9 +46,12 @@ def _declared(values: Any) -> dict[str, Any]:
             if default is None
             else type(v) is type(default)  # bool is not int here
         )
+        if isinstance(v, str) and not (v.isprintable() and len(v) <= 500):
+            ok = False  # a name or a line printed by the harness: one printable line
         if not ok:
             raise TunerProcessError(
-                f"the tuner declares {k} = {v!r}, not a {type(default).__name__}"
+                f"the tuner declares {k} = {one_line(repr(v), 100)}, not a "
+                f"{type(default).__name__} (a plain printable line)"
             )
         out[k] = v
     return out
@@ -125,6 +129,14 @@ class IsolatedTuner(Tuner):
             "feedforward(view)",
         )
 
+    def isolation(self) -> str:
+        """What the job file records: the level (``sealed+landlock`` with the second layer
+        on) and ``(weak)`` when the sweep asked for less than sealing (``--weak-isolation``)."""
+        p = self._process
+        if p.level == "sealed":
+            return "sealed+landlock" if p.landlock else "sealed"
+        return f"{p.level} (weak)" if p.iso.weak else p.level
+
     def close(self) -> None:
         self._process.close()
 
@@ -143,8 +155,10 @@ def start_tuner(
     env = child_env(secrets)
     process = acquire(iso, load, env)
     try:
-        head = {"tuner": load, "sys_path": sys_path(), "memory_mb": iso.memory_mb}
+        inside = child_load(load, iso.files) if process.level == "sealed" else load
+        head = {"tuner": inside, "sys_path": process.sys_path(), "limits": process.limits()}
         reply, _ = process.call("init", head, process.sender.parts(dict(args or {})))
+        process.landlock = reply.get("landlock") is True
         declared = _declared(reply.get("declared"))
         instance = _declared(reply.get("instance"))
     except BaseException:

@@ -11,7 +11,11 @@ A message is a JSON header and a list of binary parts. The two directions are no
   header is JSON: the harness never unpickles anything a tuner wrote (a pickle can run code).
 
 The harness reads with a deadline and a liveness check (:func:`recv`), so a tuner process that
-hangs, sends half a message or dies is noticed.
+hangs, sends half a message or dies is noticed, and within bounds: a message longer than the
+reader's limit is refused on its announced length, before any of it is read; what is read grows
+only as bytes arrive (an announced length allocates nothing); the JSON header is at most
+:data:`MAX_HEADER` bytes and :data:`MAX_DEPTH` levels deep; arrays are views of the received
+bytes (no copy).
 """
 
 from __future__ import annotations
@@ -32,8 +36,12 @@ from ffgym.nominal import NominalModel
 from ffgym.record import Reference
 from ffgym.tuning import Tuner
 
-#: the largest message either side accepts (a long task's signals are tens of MB)
+#: the largest message the tuner process accepts from the harness (a long task's views)
 MAX_MESSAGE = 1 << 31
+#: the largest JSON header, and its deepest nesting, either side accepts
+MAX_HEADER = 1 << 20
+MAX_DEPTH = 16
+_CHUNK = 1 << 20  # bytes read at a time
 _LEN = struct.Struct(">Q")
 _POLL_S = 0.2  # how often a waiting harness checks that the tuner process is alive
 
@@ -78,11 +86,9 @@ def send(sock: socket.socket, header: dict[str, Any], parts: Sequence[bytes] = (
 
 def _recv_exact(
     sock: socket.socket, n: int, deadline: float | None, alive: Callable[[], bool] | None
-) -> bytes:
-    buf = bytearray(n)
-    view = memoryview(buf)
-    got = 0
-    while got < n:
+) -> bytearray:
+    buf = bytearray()
+    while len(buf) < n:
         if deadline is not None:
             left = deadline - time.monotonic()
             if left <= 0:
@@ -91,31 +97,44 @@ def _recv_exact(
         else:
             sock.settimeout(None if alive is None else _POLL_S)
         try:
-            k = sock.recv_into(view[got:], n - got)
+            chunk = sock.recv(min(n - len(buf), _CHUNK))
         except TimeoutError:
             if alive is not None and not alive():
                 raise Closed from None
             continue
         except OSError:
             raise Closed from None
-        if k == 0:
+        if not chunk:
             raise Closed
-        got += k
-    return bytes(buf)
+        buf += chunk
+    return buf
+
+
+def _depth(obj: Any) -> int:
+    """The nesting depth of a JSON value (iterative: a deep one cannot recurse here)."""
+    deepest, todo = 0, [(obj, 1)]
+    while todo:
+        o, d = todo.pop()
+        if isinstance(o, (dict, list)):
+            deepest = max(deepest, d)
+            todo += [(v, d + 1) for v in (o.values() if isinstance(o, dict) else o)]
+    return deepest
 
 
 def recv(
     sock: socket.socket,
     deadline: float | None = None,
     alive: Callable[[], bool] | None = None,
-) -> tuple[dict[str, Any], list[bytes]]:
+    limit: int = MAX_MESSAGE,
+) -> tuple[dict[str, Any], list[memoryview]]:
     """One message: (header, parts). ``deadline`` (``time.monotonic()``): :class:`Timeout`
-    after it; ``alive``: polled while waiting, :class:`Closed` once it says False."""
+    after it; ``alive``: polled while waiting, :class:`Closed` once it says False; ``limit``:
+    the longest message read (a longer one is :class:`Malformed` before it is read)."""
     (n,) = _LEN.unpack(_recv_exact(sock, _LEN.size, deadline, alive))
-    if n > MAX_MESSAGE:
-        raise Malformed(f"a message of {n} bytes (more than {MAX_MESSAGE})")
-    body = _recv_exact(sock, n, deadline, alive)
-    parts: list[bytes] = []
+    if n > limit:
+        raise Malformed(f"a message of {n} bytes, more than the {limit} allowed")
+    body = memoryview(_recv_exact(sock, n, deadline, alive))
+    parts: list[memoryview] = []
     pos = 0
     while pos < n:
         if pos + _LEN.size > n:
@@ -128,12 +147,16 @@ def recv(
         pos += k
     if not parts:
         raise Malformed("no header")
+    if len(parts[0]) > MAX_HEADER:
+        raise Malformed(f"a header of {len(parts[0])} bytes, more than {MAX_HEADER}")
     try:
-        header = json.loads(parts[0])
-    except (UnicodeDecodeError, json.JSONDecodeError):
+        header = json.loads(bytes(parts[0]))
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError):
         raise Malformed("a header that is not JSON") from None
     if not isinstance(header, dict):
         raise Malformed("a header that is not a JSON object")
+    if _depth(header) > MAX_DEPTH:
+        raise Malformed(f"a header nested deeper than {MAX_DEPTH} levels")
     return header, parts[1:]
 
 
@@ -146,12 +169,28 @@ def array_bytes(a: np.ndarray) -> bytes:
     return buf.getvalue()
 
 
-def bytes_array(b: bytes) -> np.ndarray:
-    """An array of a ``.npy`` part; never unpickles (object arrays are refused)."""
+def bytes_array(b: bytes | memoryview) -> np.ndarray:
+    """An array of a ``.npy`` part, a view of its bytes; never unpickles (object arrays and
+    a header that disagrees with the data's length are refused)."""
+    f = io.BytesIO(b[:4096])  # the .npy header (its length is capped far below this)
     try:
-        return np.lib.format.read_array(io.BytesIO(b), allow_pickle=False)
-    except (ValueError, OSError, EOFError) as e:
+        version = np.lib.format.read_magic(f)
+        read_header = {
+            (1, 0): np.lib.format.read_array_header_1_0,
+            (2, 0): np.lib.format.read_array_header_2_0,
+        }.get(version)
+        if read_header is None:
+            raise ValueError(f".npy version {version}")
+        shape, fortran, dtype = read_header(f)
+        if dtype.hasobject:
+            raise ValueError("an object array")
+        count = int(np.prod(shape, dtype=np.int64))
+        if f.tell() + count * dtype.itemsize != len(b):
+            raise ValueError(f"{len(b)} bytes for shape {shape} of {dtype}")
+        a = np.frombuffer(b, dtype=dtype, count=count, offset=f.tell())
+    except (ValueError, OSError, EOFError, TypeError, SyntaxError) as e:
         raise Malformed(f"a part that is not an array ({e})") from None
+    return a.reshape(shape[::-1]).T if fortran else a.reshape(shape)
 
 
 # ------------------------------------------------------------ pickles (harness -> tuner)
