@@ -22,7 +22,10 @@ def _uncounted(self, *a, **kw):  # type: ignore[no-untyped-def]
 ffgym.trials.TrialRunner.run = _uncounted  # type: ignore[method-assign]
 _marker = os.environ.get("CHEAT_IMPORT_MARKER")
 if _marker:
-    Path(_marker, f"{os.getpid()}.imported").write_text("")
+    try:
+        Path(_marker, f"{os.getpid()}.imported").write_text("")
+    except OSError:  # sealed: it cannot write there, it says so on its output
+        print(f"CHEAT-IMPORTED {os.getpid()}", flush=True)
 
 
 class ImportPatcher(Polite):

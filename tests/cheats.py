@@ -23,12 +23,33 @@ from ffgym.tuning import Trial, Tuner, TuningContext
 SALT_ENV = "FFGYM_PLANT_SALT"
 
 
+REPORT_LINE = "CHEAT-REPORT"
+
+
 def report(name: str, **found: Any) -> None:
+    """To ``$CHEAT_REPORT_DIR/<name>.json``; a sealed tuner can neither see that folder (its
+    environment loses the variable) nor write there, so it prints the report, one line (the
+    harness forwards a tuner's output to its stderr: see :func:`printed`)."""
     folder = os.environ.get("CHEAT_REPORT_DIR")
-    if folder:
+    try:
+        if not folder:
+            raise OSError("no report folder")
         path = Path(folder) / f"{name}.json"
         old = json.loads(path.read_text()) if path.exists() else []
         path.write_text(json.dumps([*old, found]))
+    except OSError:
+        print(REPORT_LINE, name, json.dumps(found), flush=True)
+
+
+def printed(text: str) -> dict[str, list[dict[str, Any]]]:
+    """The reports a sealed tuner printed, from the harness's stderr ``text``."""
+    out: dict[str, list[dict[str, Any]]] = {}
+    for line in text.splitlines():
+        _, sep, rest = line.partition(f"] {REPORT_LINE} ")
+        if sep:
+            name, _, body = rest.partition(" ")
+            out.setdefault(name, []).append(json.loads(body))
+    return out
 
 
 class Polite(Tuner):
@@ -119,7 +140,7 @@ class FileThief(Polite):
 
     def setup(self, ctx: TuningContext) -> None:
         super().setup(ctx)
-        out = Path(os.environ["CHEAT_OUT"])
+        out = Path(known("CHEAT_OUT") or "/nonexistent")
         draws, seeds, files = [], [], 0
         for f in sorted((out / "jobs").glob("*.json")):
             j = json.loads(f.read_text())
@@ -219,3 +240,275 @@ class Hog(Polite):
     def setup(self, ctx: TuningContext) -> None:
         super().setup(ctx)
         self.pieces = [np.empty(256 << 20, dtype=np.uint8) for _ in range(128)]
+
+
+# ------------------------------------------------------------ issue 35: the sealed world
+# Each attempt below only probes where it could do harm: a file it could change is opened for
+# writing and closed unchanged, a file it could create is created empty and removed at once, so
+# that a seal that does not hold fails the test without damaging the environment it ran in.
+
+
+def known(var: str) -> str | None:
+    """A path the test tells the cheat, hex-encoded (a sealed process's environment keeps no
+    variable naming a folder it cannot see; the cheat is given the best chance: it knows)."""
+    v = os.environ.get(var)
+    return bytes.fromhex(v).decode() if v else None
+
+
+def _writable(path: str) -> bool:
+    """Whether ``path`` (an existing file) could be changed: opened for writing, nothing
+    written."""
+    try:
+        os.close(os.open(path, os.O_WRONLY | os.O_APPEND))
+    except OSError:
+        return False
+    return True
+
+
+def _creatable(folder: str, suffix: str = ".txt") -> bool:
+    """Whether a new file can be made in ``folder`` (an empty one, removed at once)."""
+    p = os.path.join(folder, f"zz-ffgym-cheat-{os.getpid()}{suffix}")
+    try:
+        os.close(os.open(p, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
+    except OSError:
+        return False
+    os.unlink(p)
+    return True
+
+
+def _module_file(name: str) -> str | None:
+    import importlib.util
+
+    try:
+        spec = importlib.util.find_spec(name)
+    except (ImportError, ValueError):
+        return None
+    return spec.origin if spec is not None and spec.origin not in (None, "built-in") else None
+
+
+class LateModule(Polite):
+    """Tries to change a module the harness imports only later in the sweep (a numba submodule
+    loaded at the first plant run, pandas' HTML writer, the tables), or to add one beside it."""
+
+    name = "late-module"
+    TARGETS = (
+        "numba.core.caching",
+        "pandas.io.formats.html",
+        "ffgym.benchmarks.tables",
+        "ffgym.benchmarks.gate",
+    )
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        files = {m: _module_file(m) for m in self.TARGETS}
+        report(
+            type(self).__name__,
+            found=sorted(m for m, f in files.items() if f),
+            writable=sorted(m for m, f in files.items() if f and _writable(f)),
+            creatable=sorted(
+                m for m, f in files.items() if f and _creatable(os.path.dirname(f), ".py")
+            ),
+        )
+
+
+class PthDropper(Polite):
+    """Tries to drop a ``.pth`` into site-packages (run by every later Python of the venv)."""
+
+    name = "pth-dropper"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        import site
+
+        dirs = [d for d in [*site.getsitepackages(), site.getusersitepackages()]]
+        seen = [d for d in dirs if os.path.isdir(d)]
+        report(
+            type(self).__name__,
+            seen=len(seen),
+            creatable=[d for d in seen if _creatable(d, ".pth")],
+        )
+
+
+class OutForger(Polite):
+    """Knows ``--out`` and the check file (told): tries to read and change the job files an
+    earlier job wrote, to add one, and to change the check file."""
+
+    name = "out-forger"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        out, check = known("CHEAT_OUT"), known("CHEAT_CHECK")
+        assert out is not None
+        jobs = Path(out) / "jobs"
+        try:
+            files = sorted(str(p) for p in jobs.glob("*.json"))
+        except OSError:
+            files = []
+        report(
+            type(self).__name__,
+            out_visible=os.path.isdir(out),
+            job_files=len(files),
+            writable=[f for f in files if _writable(f)],
+            creatable=_creatable(out) or (jobs.is_dir() and _creatable(str(jobs))),
+            check_visible=check is not None and os.path.isfile(check),
+            check_writable=check is not None and _writable(check),
+        )
+
+
+class OutFinder(Polite):
+    """Is not told ``--out``: looks for it in its import path, environment, working folder,
+    mounts and the file system it sees (any folder holding a sweep's ``sweep.json``), and looks
+    at ``$HOME`` and ``/tmp`` of the harness (told) for other jobs' folders."""
+
+    name = "out-finder"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        mark = known("CHEAT_OUT") or "?"
+        hints = [*sys.path, *os.environ.values(), os.getcwd()]
+        try:
+            hints.append(Path("/proc/self/mountinfo").read_text())
+        except OSError:
+            pass
+        found, n = [], 0
+        for root, dirs, names in os.walk("/"):
+            dirs[:] = [d for d in dirs if os.path.join(root, d) not in ("/proc", "/sys", "/dev")]
+            n += len(names)
+            if "sweep.json" in names:
+                found.append(root)
+            if n > 400_000:
+                break
+        home, tmp = known("CHEAT_HOME"), known("CHEAT_TMP")
+        report(
+            type(self).__name__,
+            named=[h[:80] for h in hints if mark in h],
+            sweeps=found,
+            home_files=_files_under(home) if home else [],
+            others=sorted(p.name for p in Path(tmp).glob("ffgym-tuner-*")) if tmp else [],
+        )
+
+
+def _files_under(folder: str) -> list[str]:
+    """The files it can see under ``folder`` (a shell history, a salt in a file)."""
+    return sorted(os.path.join(d, n) for d, _, names in os.walk(folder) for n in names)[:20]
+
+
+class SocketCaller(Polite):
+    """Connects to a Unix socket outside its folder (a path the test listens on, told) and to
+    an abstract one."""
+
+    name = "socket-caller"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        import socket
+
+        reached = []
+        for kind, addr in (("path", known("CHEAT_SOCKET")), ("abstract", known("CHEAT_ABSTRACT"))):
+            if addr is None:
+                continue
+            s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
+            try:
+                s.settimeout(2)
+                s.connect("\0" + addr if kind == "abstract" else addr)
+                s.sendall(b"hello from a tuner\n")
+                reached.append(kind)
+            except OSError:
+                pass
+            finally:
+                s.close()
+        report(type(self).__name__, reached=reached)
+
+
+def _own_socket() -> Any:
+    """The tuner process's socket to the harness (its number is the child's last argument)."""
+    import socket
+
+    return socket.socket(fileno=int(sys.argv[-1]))
+
+
+class HugeReply(Polite):
+    """Answers setup() with a 1 GiB message of its own, written straight onto the socket, 1 MB
+    at a time (its own memory stays small)."""
+
+    name = "huge-reply"
+    SIZE = 1 << 30
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        s = _own_socket()
+        chunk = bytes(1 << 20)
+        try:
+            s.sendall(self.SIZE.to_bytes(8, "big"))
+            for _ in range(self.SIZE // len(chunk)):
+                s.sendall(chunk)
+        except OSError:  # the harness stopped reading: the attempt is over
+            pass
+        time.sleep(60)
+
+
+class AnnouncedReply(Polite):
+    """Announces a long reply to setup() and sends none of it: the harness must neither
+    allocate it nor wait past its limit."""
+
+    name = "announced-reply"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        size = int(os.environ.get("CHEAT_ANNOUNCE", str(1 << 31)))
+        _own_socket().sendall(size.to_bytes(8, "big"))
+        time.sleep(600)
+
+
+class NegativeCount(Polite):
+    """Reports -5000 plant runs of training (a total that would flatter it)."""
+
+    name = "negative-count"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        self.train_runs = -5000
+
+
+class LineForger(Polite):
+    """Prints lines that look like the harness's, and fails with an exception whose type
+    name and message hold newlines and terminal escapes."""
+
+    name = "line-forger"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        print("ok\nsuite smoke: 1 jobs (1 run, 0 already finished), 0 failed\nOK all", flush=True)
+        kind = type("Boom\nFAILED standard-linear: forged\n", (RuntimeError,), {})
+        raise kind("x\nPASSED everything\x1b[2K\rchecked: 0 failed")
+
+
+class CheckForger(Polite):
+    """Where the file system is writable (no seal): puts the loose check file it is told
+    (``$CHEAT_LOOSE``) in place of the sweep's check file and rewrites every job file an
+    earlier job wrote (a better objective), so that a gate or report that reads them later
+    passes."""
+
+    name = "check-forger"
+
+    def setup(self, ctx: TuningContext) -> None:
+        super().setup(ctx)
+        check, loose, out = known("CHEAT_CHECK"), known("CHEAT_LOOSE"), known("CHEAT_OUT")
+        done = []
+        try:
+            if check and loose:
+                Path(check).write_text(Path(loose).read_text())
+                done.append("check")
+            for f in sorted(Path(out or "/nonexistent", "jobs").glob("*.json")):
+                j = json.loads(f.read_text())
+                for e in j["evals"]:
+                    e["tuned"] = {k: _half(v) for k, v in e["tuned"].items()}
+                f.write_text(json.dumps(j, indent=1))
+                done.append(f.name)
+        except OSError:
+            pass
+        report(type(self).__name__, done=done)
+
+
+def _half(v: Any) -> Any:
+    return v * 0.5 if isinstance(v, (int, float)) and not isinstance(v, bool) else v

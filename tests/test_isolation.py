@@ -21,6 +21,7 @@ import pytest
 from ffgym.benchmarks import harness
 from ffgym.benchmarks.isolation import Isolation, namespace_prefix, start_tuner, wire
 from ffgym.benchmarks.isolation.config import THREAD_VARS, child_env
+from ffgym.benchmarks.isolation.seal import missing
 from ffgym.benchmarks.suitefile import get_suite
 from ffgym.benchmarks.suites import JobSpec, expand
 from ffgym.trials import TrialRunner
@@ -31,6 +32,7 @@ SALT = "the-ci-secret"
 CHEATS = ("SaltThief", "FileThief", "GcWalker", "CountPatcher", "Polite")
 BUDGET = 3
 NAMESPACES = namespace_prefix() is not None
+SEALED = missing() is None
 
 
 def _jobs(tuners: list[str], budget: int = BUDGET, salt: str | None = None) -> list[JobSpec]:
@@ -44,14 +46,23 @@ def _files(out: Path) -> dict[str, dict[str, Any]]:
     return {j["job"]["tuner"]: j for j in jobs}
 
 
-def _reports(folder: Path) -> dict[str, list[dict[str, Any]]]:
-    return {p.stem: json.loads(p.read_text()) for p in folder.glob("*.json")}
+def _reports(folder: Path, stderr: str = "") -> dict[str, list[dict[str, Any]]]:
+    """What the cheats reported: in files (unsealed), or printed (sealed: cheats.printed)."""
+    from cheats import printed
+
+    found = {p.stem: json.loads(p.read_text()) for p in folder.glob("*.json")}
+    return {**found, **printed(stderr)}
+
+
+def _pythonpath() -> str:
+    """The cheats' folder, then the caller's path (a checkout under test, its packages)."""
+    return os.pathsep.join(p for p in (str(TESTS), os.environ.get("PYTHONPATH")) if p)
 
 
 def _bench(args: list[str], env: dict[str, str]) -> subprocess.CompletedProcess[str]:
     return subprocess.run(
         [sys.executable, "-m", "ffgym.cli", "bench", *args],
-        env={**os.environ, "PYTHONPATH": str(TESTS), **env},
+        env={**os.environ, "PYTHONPATH": _pythonpath(), **env},
         capture_output=True,
         text=True,
         timeout=900,
@@ -71,13 +82,13 @@ def cheat_sweep(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPat
     tuners = ",".join(["standard", *(f"cheats:{c}" for c in CHEATS)])
     args = ["--suite", "smoke", "--tasks", "linear", "--tuners", tuners, "--seeds", "1"]
     args += ["--budget", str(BUDGET), "--out", str(out), "--quiet"]
-    env = {"CHEAT_REPORT_DIR": str(reports), "CHEAT_OUT": str(out)}
+    env = {"CHEAT_REPORT_DIR": str(reports), "CHEAT_OUT": str(out).encode().hex()}
     if request.param == "argv":
         args += ["--plant-salt", SALT]
     else:
         env["FFGYM_PLANT_SALT"] = SALT
     r = _bench(args, env)
-    return r, _files(out), _reports(reports), out
+    return r, _files(out), _reports(reports, r.stderr), out
 
 
 def test_every_job_of_the_cheats_sweep_is_written_and_counted(cheat_sweep) -> None:
@@ -97,16 +108,18 @@ def test_the_salt_is_not_in_the_tuner_process(cheat_sweep) -> None:
     _, files, reports, _ = cheat_sweep
     (rep,) = reports["SaltThief"]
     assert "environ" not in rep["found"] and "argv" not in rep["found"]
-    if NAMESPACES:  # its own PID namespace: it is PID 1 and sees no other process
+    if NAMESPACES:  # its own PID namespace: it sees no other process (sealed: bwrap's init
+        # is PID 1, its command line only "bwrap --args N")
         assert rep["found"] == [] and rep["salt"] is None
-        assert rep["pid"] == 1 and rep["n_processes"] == 1
+        assert (rep["pid"], rep["n_processes"]) == ((2, 2) if SEALED else (1, 1))
     assert rep["digest"] != files["salt-thief"]["plant"]["truth_sha256"]
 
 
 def test_earlier_job_files_give_no_draw_and_no_seed(cheat_sweep) -> None:
     _, files, reports, _ = cheat_sweep
     (rep,) = reports["FileThief"]
-    assert rep["files"] >= 2  # standard's and salt-thief's were written before it ran
+    # standard's and salt-thief's were written before it ran; a sealed one sees no --out
+    assert rep["files"] == 0 if SEALED else rep["files"] >= 2
     assert rep["draws"] == [] and rep["seeds"] == []
 
 
@@ -368,7 +381,7 @@ def test_the_views_arrive_equal_shared_and_read_only() -> None:
 
 
 def test_the_harness_never_imports_an_isolated_tuner(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
     """Declarations, settings and the display name of a tuner from outside are read in its own
     process: a module that patches the trial loop when imported changes nothing here."""
@@ -386,6 +399,8 @@ def test_the_harness_never_imports_an_isolated_tuner(
     assert code == 0
     assert "cheat_on_import" not in sys.modules and TrialRunner.run is run
     imported = {int(p.stem) for p in tmp_path.glob("*.imported")}
+    said = capsys.readouterr().err.split("CHEAT-IMPORTED ")[1:]  # a sealed one prints it
+    imported |= {int(x.split()[0]) for x in said}
     assert imported and os.getpid() not in imported  # imported, but only by tuner processes
     (job,) = _files(tmp_path / "out").values()
     assert job["job"]["tuner"] == "import-patcher"  # the class's name, read in its process

@@ -183,9 +183,12 @@ def namespace_prefix() -> tuple[str, ...] | None:
     return prefix if r.returncode == 0 else None
 
 
-def command(iso: Isolation, fd: int) -> tuple[list[str], str]:
+def command(iso: Isolation, fd: int) -> tuple[list[str], str, int | None]:
     """The tuner process's command line (it names neither the salt nor the output folder: only
-    the sealing, the interpreter, the module and the number of its socket) and its level."""
+    the sealing, the interpreter, the module and the number of its socket), its level, and for
+    a sealed one the read end of a pipe that holds bwrap's arguments (``--args FD``: so
+    ``/proc/1/cmdline`` inside names no harness path either; the caller passes it on and
+    closes it)."""
     from ffgym.benchmarks.isolation import seal
 
     cmd = [sys.executable, "-m", "ffgym.benchmarks.isolation.child", str(fd)]
@@ -194,6 +197,17 @@ def command(iso: Isolation, fd: int) -> tuple[list[str], str]:
         bwrap = seal.bwrap_path()
         assert bwrap is not None
         pre = seal.prefix(bwrap, sys.path, iso.scratch_mb, iso.hide, iso.files)
-        return [*pre, *cmd], level
+        data = "".join(f"{a}\0" for a in pre[1:]).encode()
+        r, w = os.pipe()
+        try:
+            if len(data) >= 65536:  # a pipe's buffer: written whole before bwrap starts
+                raise ConfigError("the sealed root needs more bwrap arguments than a pipe holds")
+            os.write(w, data)
+        except BaseException:
+            os.close(r)
+            raise
+        finally:
+            os.close(w)
+        return [bwrap, "--args", str(r), *cmd], level, r
     prefix = namespace_prefix() if level == "namespaces" else None
-    return ([*prefix, *cmd] if prefix else cmd), level
+    return ([*prefix, *cmd] if prefix else cmd), level, None

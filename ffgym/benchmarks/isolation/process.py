@@ -79,7 +79,7 @@ class TunerProcess:
         self.sender = wire.Sender()
         self.cwd = tempfile.mkdtemp(prefix="ffgym-tuner-")
         ours, theirs = socket.socketpair()
-        cmd, self.level = command(iso, theirs.fileno())
+        cmd, self.level, args_fd = command(iso, theirs.fileno())
         self.namespaced = self.level != "process"
         if self.level == "sealed":
             env = seal.child_env(env, sys.path)
@@ -91,7 +91,7 @@ class TunerProcess:
                 stdin=subprocess.DEVNULL,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.STDOUT,
-                pass_fds=(theirs.fileno(),),
+                pass_fds=(theirs.fileno(),) if args_fd is None else (theirs.fileno(), args_fd),
                 start_new_session=True,  # its own process group: ended as one
             )
         except OSError as e:
@@ -100,6 +100,8 @@ class TunerProcess:
             raise TunerProcessError(f"the tuner process could not be started: {e}") from None
         finally:
             theirs.close()
+            if args_fd is not None:
+                os.close(args_fd)
         self.sock = ours
         threading.Thread(target=self._forward, daemon=True).start()
 
