@@ -304,7 +304,9 @@ def test_no_seal_under_a_private_salt_is_one_line_and_exit_2(tmp_path: Path) -> 
     assert r.returncode == 2 and len(lines) == 1, r.stderr
     assert "cannot seal" in lines[0] and "bwrap" in lines[0] and "--weak-isolation" in lines[0]
     assert not (tmp_path / "a" / "jobs").exists()  # nothing ran
-    weak = _ffgym([*args, "--out", str(tmp_path / "b"), "--weak-isolation"], {"FFGYM_BWRAP": "none"})
+    weak = _ffgym(
+        [*args, "--out", str(tmp_path / "b"), "--weak-isolation"], {"FFGYM_BWRAP": "none"}
+    )
     assert weak.returncode == 0, weak.stderr
     (job,) = _files(tmp_path / "b").values()
     assert job["isolation"] in ("namespaces (weak)", "process (weak)")

@@ -245,8 +245,8 @@ def _isolation(args: argparse.Namespace, jobs: Sequence[JobSpec]) -> Isolation:
         job_timeout_s=args.tuner_job_timeout,
         memory_mb=args.tuner_memory or None,
         weak=args.weak_isolation,
-        scratch_mb=args.tuner_scratch or DEFAULT_SCRATCH_MB,
-        max_reply_mb=args.tuner_max_reply or DEFAULT_MAX_REPLY_MB,
+        scratch_mb=args.tuner_scratch,
+        max_reply_mb=args.tuner_max_reply,
     )
     return iso.for_sweep([str(args.check)] if args.check else [], [j.tuner_load for j in jobs])
 

@@ -19,6 +19,7 @@ import socket
 import sys
 import traceback
 import warnings
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -91,7 +92,7 @@ class Session:
             return None
 
     def handle(
-        self, op: str, head: dict[str, Any], parts: list[bytes]
+        self, op: str, head: dict[str, Any], parts: Sequence[bytes | memoryview]
     ) -> tuple[dict[str, Any], list[bytes]]:
         if op == "init":
             return self._init(head, parts), []
@@ -123,7 +124,7 @@ class Session:
             return {}, _signals(t.feedforward(self.received.load(parts)), "feedforward(view)")
         raise ValueError(f"unknown call {op!r}")
 
-    def _init(self, head: dict[str, Any], parts: list[bytes]) -> dict[str, Any]:
+    def _init(self, head: dict[str, Any], parts: Sequence[bytes | memoryview]) -> dict[str, Any]:
         from ffgym.baselines.registry import make_tuner
 
         self._limited(head)

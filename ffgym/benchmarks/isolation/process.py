@@ -301,4 +301,3 @@ def warm_spare(process: TunerProcess, used: int) -> None:
     _warm = TunerProcess(process.iso, dict(process.key[1]), process.key)
     _warm.post("warm", {"sys_path": _warm.sys_path(), "limits": _warm.limits(), "modules": ok})
     _warm.warmed_for = process.load
-

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ffgym.benchmarks.isolation.checks import one_line
 from ffgym.benchmarks.isolation.config import Isolation, child_env
 from ffgym.benchmarks.isolation.process import (
     TunerProcess,
@@ -24,7 +25,6 @@ from ffgym.benchmarks.isolation.process import (
     start_spare,
     warm_spare,
 )
-from ffgym.benchmarks.isolation.checks import one_line
 from ffgym.benchmarks.isolation.seal import child_load
 from ffgym.benchmarks.isolation.wire import SIGNALS, declared_keys
 from ffgym.record import FeedforwardSignals, MeasuredRun

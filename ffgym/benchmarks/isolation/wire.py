@@ -279,7 +279,7 @@ class Receiver:
     def __init__(self) -> None:
         self._table: dict[str, Any] = {}
 
-    def load(self, parts: list[bytes]) -> Any:
+    def load(self, parts: Sequence[bytes | memoryview]) -> Any:
         defs, blob = parts
         self._table.update(_Unpickler(io.BytesIO(defs), self._table).load())
         return _Unpickler(io.BytesIO(blob), self._table).load()
