@@ -12,7 +12,8 @@ kind (numba's cache, the imports). Printed:
 * ``overhead_pct``: ``100 (isolated_s / in_process_s - 1)`` (goal: under 10);
 * ``per_job_overhead_s``: the extra wall time per job (starting the tuner process, the pipe);
 * ``identical``: every isolated job file equals its in-process one but for wall times;
-* ``namespaces``: the tuner processes ran in their own Linux namespaces;
+* ``namespaces``: the tuner processes ran in their own Linux namespaces; ``level``: how they
+  were held (``sealed``: bubblewrap's read-only root, ``ffgym.benchmarks.isolation.seal``);
 * ``cores``, ``load_avg``: the machine's cores and its 1-minute load average before and after
   (each isolated job starts an interpreter: on a loaded machine that costs wall time, on one
   with a free core the spare process started during the job before hides it).
@@ -73,6 +74,7 @@ def measure(
         "per_job_overhead_s": round((t_iso - t_in) / len(jobs), 3),
         "identical": identical,
         "namespaces": namespace_prefix() is not None,
+        "level": iso.level(),
         "cores": os.cpu_count(),
         "load_avg": [round(load0, 2), round(os.getloadavg()[0], 2)],
     }
