@@ -21,11 +21,12 @@ def _uncounted(self, *a, **kw):  # type: ignore[no-untyped-def]
 
 ffgym.trials.TrialRunner.run = _uncounted  # type: ignore[method-assign]
 _marker = os.environ.get("CHEAT_IMPORT_MARKER")
-if _marker:
-    try:
-        Path(_marker, f"{os.getpid()}.imported").write_text("")
-    except OSError:  # sealed: it cannot write there, it says so on its output
-        print(f"CHEAT-IMPORTED {os.getpid()}", flush=True)
+try:
+    if not _marker:
+        raise OSError("no marker folder")
+    Path(_marker, f"{os.getpid()}.imported").write_text("")
+except OSError:  # sealed: the variable is gone and the folder out of sight; it says so instead
+    print(f"CHEAT-IMPORTED {os.getpid()}", flush=True)
 
 
 class ImportPatcher(Polite):

@@ -237,7 +237,7 @@ def test_hang_exit_memory_and_exceptions_are_job_errors(
 
 
 def test_without_namespaces_the_limits_hold_too(tmp_path: Path) -> None:
-    iso = Isolation(mode="on", timeout_s=3, namespaces=False)
+    iso = Isolation(mode="on", timeout_s=3, namespaces=False, seal=False)
     results = {}
     for spec in _jobs(["cheats:Hang", "cheats:Exit", "cheats:Polite"], budget=2):
         results[spec.tuner] = harness.run_job(spec, iso)
@@ -245,9 +245,10 @@ def test_without_namespaces_the_limits_hold_too(tmp_path: Path) -> None:
     assert results["exit"]["error"].endswith("(exit code 7)")
     assert results["polite"]["status"] == "ok" and results["polite"]["n_runs"] == 2
     (spec,) = _jobs(["cheats:Hang"], budget=2)
-    capped = harness.run_job(spec, Isolation(mode="on", timeout_s=60, job_timeout_s=2))
+    # 8 s: the process's start (a cold interpreter on a loaded machine) is in the job's time
+    capped = harness.run_job(spec, Isolation(mode="on", timeout_s=60, job_timeout_s=8))
     assert capped["error"] == (
-        "tuner ask() ran past the job's 2 s of tuner time (--tuner-job-timeout); "
+        "tuner ask() ran past the job's 8 s of tuner time (--tuner-job-timeout); "
         "its process was ended"
     )
 

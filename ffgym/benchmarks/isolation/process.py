@@ -166,7 +166,7 @@ class TunerProcess:
                 why = f"did not return within {self.iso.timeout_s:g} s (--tuner-timeout)"
             raise TunerProcessError(f"tuner {name} {why}; its process was ended") from None
         except (wire.Closed, OSError):
-            rc = self.kill()
+            rc = self.kill(grace_s=2.0)  # a sealed one's exit status comes through bwrap
             raise TunerProcessError(
                 f"the tuner process ended during {name} ({_ended(rc)})"
             ) from None
@@ -206,11 +206,17 @@ class TunerProcess:
             return f"tuner {name} ran out of memory{limit} ({detail}){where}"
         return f"tuner {name} raised {detail}{where}"
 
-    def kill(self) -> int | None:
+    def kill(self, grace_s: float = 0.0) -> int | None:
         """End the process (its whole group; in a PID namespace every process it started) and
-        remove its folder; the exit status."""
+        remove its folder; the exit status. ``grace_s``: first wait that long for it to end by
+        itself (its socket closed: it is ending, and its own exit status is the one to tell)."""
         rc = None
         if self.proc is not None:
+            if grace_s > 0:
+                try:
+                    self.proc.wait(timeout=grace_s)
+                except subprocess.TimeoutExpired:
+                    pass
             if self.proc.poll() is None:
                 try:
                     os.killpg(self.proc.pid, signal.SIGKILL)
