@@ -19,6 +19,7 @@ import pandas as pd
 import pytest
 
 from ffgym.benchmarks import harness, results, stats
+from ffgym.benchmarks.jobresult import JobResult
 from ffgym.benchmarks.suitefile import get_suite
 from ffgym.benchmarks.suites import JobSpec, expand
 from ffgym.errors import ResultsError
@@ -161,8 +162,10 @@ def test_corrupt_results_named(
         lines = p.stderr.strip().splitlines()
         assert len(lines) == 1 and victim.name in lines[0] and "Traceback" not in p.stderr
     victim.write_text(json.dumps({"schema": "something/else"}))
+    with pytest.raises(ResultsError, match="changed after the harness wrote it"):
+        results.load_jobs([out])  # the manifest's digest refuses it first
     with pytest.raises(ResultsError, match="schema"):
-        results.load_jobs([out])
+        JobResult.load(victim)
 
 
 def test_report_and_check(
