@@ -28,11 +28,14 @@ from typing import Any
 import numpy as np
 
 from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.analysis.manifest import Manifest
 from ffgym.benchmarks.harness.isolation import (
     IsolatedTuner,
     Isolation,
     TunerProcessError,
 )
+from ffgym.benchmarks.harness.isolation.checks import ReportError, count, one_line
+from ffgym.benchmarks.harness.isolation.integrity import preload
 from ffgym.benchmarks.harness.jobs import (
     isolated_tuner,
     job_seeds,
@@ -226,10 +229,14 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
         if isinstance(e, TunerProcessError):  # its line names the call and the tuner's place
             where = ""
-        out["error"] = msg + where
+        out["error"] = one_line(msg + where)  # a tuner's text: never a forged line
         out["traceback"] = traceback.format_exc()  # the whole story, beside the one line
         out["evals"] = []
     finally:
+        if not public:  # how the tuner of a private-salt job was held (a weaker mode shows)
+            out["isolation"] = (
+                tuner.isolation() if isinstance(tuner, IsolatedTuner) else "in-process"
+            )
         if isinstance(tuner, IsolatedTuner):
             tuner.close()
     if not public:  # the evaluation noise seeds stay in this process
@@ -238,8 +245,13 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     out["n_runs"] = runner.used if runner is not None else 0
     out["n_refused"] = runner.refused if runner is not None else 0
     # tuners trained offline (RL policies) report the plant runs their training used
-    if tuner is not None and tuner.train_runs is not None:
-        out["train_runs"] = int(tuner.train_runs)
+    try:
+        runs = None if tuner is None else count(tuner.train_runs, "train_runs")
+    except ReportError as e:
+        runs = None
+        out.update(status="error", error=str(e), evals=[])
+    if runs is not None:
+        out["train_runs"] = runs
     out["wall_s"] = time.perf_counter() - t_start
     out["stack"] = stack_versions()  # what the numbers were made with
     return out
@@ -368,6 +380,10 @@ def run_sweep(
     ids = [j.job_id for j in jobs]
     if len(set(ids)) != len(ids):
         raise ConfigError("the sweep lists a job twice")
+    if isolation is not None:  # the tuner sees neither --out nor the harness's folders
+        isolation = isolation.for_sweep([str(out)], [j.tuner_load for j in jobs])
+    if isolation is not None and jobs:  # all the harness imports, before any tuner starts
+        preload(lambda: make_cell(jobs[0]).run("standard"))
     validate(jobs, isolation)
     if executor not in ("local", "ray"):
         raise ConfigError(f"unknown executor {executor!r}; known: local, ray")
@@ -394,12 +410,14 @@ def run_sweep(
             f"{out} already holds {len(finished & set(ids))} of these jobs; "
             "pass --resume to continue the sweep, or choose another --out"
         )
+    sums = Manifest(out)  # the digests of the job files, each recorded as it is written
     res.write_json(
         manifest,
         {
             "schema": res.SWEEP_SCHEMA,
             "jobs": sorted(set(known) | set(ids)),
             "specs": specs | {j.job_id: j.to_dict() for j in jobs},
+            **sums.marker(),
         },
     )
     todo = [j for j in jobs if j.job_id not in finished]
@@ -413,7 +431,7 @@ def run_sweep(
             else _local(todo, workers, isolation)
         )
         for result in stream:
-            res.write_job(out, result)
+            res.write_job(out, result, before=sums.record)
             if result["status"] != "ok":
                 failed.append(result["job"]["job_id"])
             if on_job:
@@ -425,7 +443,8 @@ def run_sweep(
             bar.update(1)
     finally:
         bar.close()
-    jobs_on_disk = res.load_jobs([out])
+        sums.close()
+    jobs_on_disk = res.load_jobs([out])  # checked against the manifest's digests
     res.write_tables(out, jobs_on_disk)
     failed_all = sorted(
         {
