@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import lfilter
 
-from ffgym.baselines.ilc.lifted import Channel, LoopModel, hat_basis
+from ffgym.baselines.ilc.lifted import Channel, LoopModel, ModelConditionError, hat_basis
 from ffgym.config import ControllerConfig, GearDatasheet
 from ffgym.feedforward import Limits, for_interface
 from ffgym.nominal import NominalModel
@@ -186,6 +186,35 @@ def within_joint_speed(
 
 # --------------------------------------------------------------------------- lifted model
 
+#: largest step of the explicit gear terms: w_k dt and d mu dt (stable below 2 and 4 - 2 a; see
+#: :func:`stable_inner`); 0.5 keeps them accurate too
+GEAR_STEP = 0.5
+
+
+def stable_inner(
+    k: np.ndarray, d: np.ndarray, j_motor: np.ndarray, link: np.ndarray, dts: float
+) -> int:
+    """Inner steps per physics step ``dts`` that keep the two-mass model's explicit gear terms
+    stable and accurate, from all of them: per motor, with ``mu = 1/J_m + 1/J_l`` (the link's
+    smallest inertia along the path), the relative motion under the semi-implicit step ``h``
+    is stable iff ``a = h mu d < 2`` and ``(w h)^2 + 2 a < 4`` (``w^2 = mu k``); both the
+    spring's ``w h`` and the damper's ``a`` are kept within :data:`GEAR_STEP`. A soft wrist
+    (UR10's axis 6: ``d mu dts`` = 36) needs the damper's bound, a stiff one the spring's.
+    ``ModelConditionError`` where the terms are not finite and positive."""
+    jl = np.min(link, axis=0)
+    if not (np.all(np.isfinite(jl)) and np.all(jl > 0) and np.all(j_motor > 0)):
+        raise ModelConditionError(
+            "two-mass model: a link or rotor inertia along the path is not positive "
+            f"(link {np.min(jl):.3g} kg m^2, rotor {np.min(j_motor):.3g} kg m^2)"
+        )
+    mu = 1.0 / j_motor + 1.0 / jl
+    w = np.sqrt(np.maximum(k, 0.0) * mu)
+    a = np.maximum(d, 0.0) * mu
+    worst = max(float(np.max(w)), float(np.max(a))) * dts / GEAR_STEP
+    if not np.isfinite(worst):
+        raise ModelConditionError("two-mass model: gear stiffness or damping is not finite")
+    return max(1, int(np.ceil(worst)))
+
 
 @dataclass(frozen=True)
 class TwoMassLoop(LoopModel):
@@ -193,7 +222,7 @@ class TwoMassLoop(LoopModel):
     (``inertia``, now the link's share only) coupled by ``k`` and ``d`` (motor side, from
     the datasheet), the viscous friction on the link. :meth:`simulate` returns the encoder
     response, :meth:`simulate_link` the link's (motor units); ``inner`` substeps per physics
-    step keep the explicit spring stable."""
+    step keep the explicit spring and damper stable (:func:`stable_inner`)."""
 
     j_motor: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (n,) kg m^2
     k: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (n,) N m/rad, motor side
@@ -222,13 +251,10 @@ class TwoMassLoop(LoopModel):
         link = np.stack([np.interp(ks, idx, Jl[:, i]) for i in range(Jl.shape[1])], axis=1)
         k = np.diag(Ginv.T @ np.diag(np.asarray(gears.stiffness, float)) @ Ginv).copy()
         d = np.diag(Ginv.T @ np.diag(np.asarray(gears.damping, float)) @ Ginv).copy()
-        # explicit spring: keep w dt_inner < 0.5 at the locked-rotor frequency
-        w = np.sqrt(k * (1.0 / jm + 1.0 / link.min(axis=0)))
-        dts = controller.servo_dt / controller.substeps
-        inner = max(1, int(np.ceil(float(np.max(w)) * dts / 0.5)))
         fields = {f: getattr(base, f) for f in base.__dataclass_fields__}
         fields["inertia"] = link
-        return cls(**fields, j_motor=jm, k=k, d=d, inner=inner)
+        dts = controller.servo_dt / controller.substeps
+        return cls(**fields, j_motor=jm, k=k, d=d, inner=stable_inner(k, d, jm, link, dts))
 
     def simulate(
         self,

@@ -120,9 +120,9 @@ class FlexILC(TwinILC):
 
     def setup(self, ctx: TuningContext) -> None:
         _KnotILC.setup(self, ctx)  # signals and state; the lifted model is the two-mass one
-        self.loop = self._loop(self.ref, self.nom, self.controller, self.sheet)
-        self.out_idx = self.loop.output_grid()
-        self._factor(self._lifted(self.loop, self.ks.channel, self.out_idx))
+        self.learn_with_model(
+            self, self.ref, self.nom, self.controller, self.sheet, self.ks.channel
+        )
         self.records: list[RunRecord | MeasuredRun] = []
         self._theta: np.ndarray | None = None
         self._score_of = objective(ctx.objective)
@@ -153,6 +153,29 @@ class FlexILC(TwinILC):
         w = self.ref.motion_window()
         rms = np.sqrt(np.mean(self.inv.offset[w] ** 2, axis=0))
         return (0.5 * self.sheet.stiffness_tolerance * rms) ** 2 + floor
+
+    def learn_with_model(
+        self,
+        ilc: NormOptimalILC,
+        reference: Reference,
+        nominal: NominalModel,
+        controller: ControllerConfig,
+        gears: GearDatasheet | None,
+        channel: Channel,
+    ) -> None:
+        """Give ``ilc`` the two-mass lifted model (rigid without a datasheet); where that
+        model is ill-conditioned on this robot, the rigid one (``twin-ilc``'s, on the encoder
+        response) with the reason recorded; where that fails too, no learning step (the
+        start feedforward)."""
+        n_s = reference.n_samples
+        if ilc.use_model(lambda: self._loop(reference, nominal, controller, gears), channel, n_s):
+            return
+        ilc.fall_back("learning with the rigid lifted model instead (twin-ilc's)")
+        ilc.use_model(
+            lambda: LoopModel.build(reference, nominal, controller, self.delay_cycles),
+            channel,
+            n_s,
+        )
 
     def _loop(
         self,
@@ -292,10 +315,9 @@ class FlexILC(TwinILC):
         ks = KnotSignals(ref, nom, controller, iface, self.channel_opt, base=base)
         ilc = NormOptimalILC(self.s_rel, self.r_rel, None, self.delay_cycles, ks.channel)
         ilc.controller = controller
-        loop = self._loop(ref, nom, controller, gears)
-        ilc.loop = loop
-        ilc.out_idx = loop.output_grid()
-        ilc._factor(self._lifted(loop, ks.channel, ilc.out_idx))
+        self.learn_with_model(ilc, ref, nom, controller, gears, ks.channel)
+        self.notes.extend(n for n in ilc.notes if n not in self.notes)
+        loop = getattr(ilc, "loop", None) if ilc.P is not None else None
         theta = self.residual_params()
         extra = None
         if theta is not None:

@@ -51,6 +51,13 @@ CHANNEL_OF_INTERFACE: dict[str, Channel] = {
     "velocity": "v_ff",
     "torque+velocity": "tau_ff",
 }
+
+
+class ModelConditionError(ValueError):
+    """A lifted model that cannot be built or factored on this robot (non-finite or
+    non-positive terms): the tuner falls back and records why."""
+
+
 #: unit of a correction value on each channel (motor side)
 UNIT: dict[str, str] = {"q_c": "rad", "v_ff": "rad/s", "tau_ff": "N m"}
 

@@ -26,13 +26,20 @@ score end the tuning before the budget.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
 from scipy.signal import butter, filtfilt
 
-from ffgym.baselines.ilc.lifted import CHANNEL_OF_INTERFACE, Channel, LoopModel
+from ffgym.baselines.ilc.lifted import (
+    CHANNEL_OF_INTERFACE,
+    Channel,
+    LoopModel,
+    ModelConditionError,
+)
 from ffgym.config import ControllerConfig
 from ffgym.errors import ConfigError
 from ffgym.feedforward import for_interface
@@ -141,6 +148,17 @@ class KnotSignals:
         return out
 
 
+class ModelFallbackWarning(UserWarning):
+    """A model-based tuner met a model it cannot use on this robot and fell back."""
+
+
+def rigid_model(
+    reference: Reference, nominal: NominalModel, controller: ControllerConfig, delay_cycles: int
+) -> LoopModel:
+    """The rigid lifted loop model of one task (``no-ilc``'s and ``twin-ilc``'s)."""
+    return LoopModel.build(reference, nominal, controller, delay_cycles)
+
+
 def q_filter(u: np.ndarray, cutoff_hz: float | None, ipo_dt: float) -> np.ndarray:
     """Zero-phase 2nd-order Butterworth low-pass along the knots (None: no filter)."""
     if cutoff_hz is None:
@@ -177,6 +195,7 @@ class _KnotILC(Tuner):
         self.tol = float(tol)
         self.step0 = float(step)
         self.patience = int(patience)
+        self.notes: list[str] = []  # why a model was not used (NormOptimalILC.use_model)
 
     # hooks ---------------------------------------------------------------
     def start_signals(self) -> FeedforwardSignals | None:
@@ -217,12 +236,14 @@ class _KnotILC(Tuner):
         self.step = self.step0
         self.history: list[dict[str, Any]] = []
         self._stale = 0  # runs since the best score last improved by more than 1 %
+        self.notes = []
 
     def ask(self) -> Trial:
         return Trial(
             signals=self.ks.signals(self.u),
             purpose="tune",
-            info={"iteration": len(self.history), "step": self.step},
+            info={"iteration": len(self.history), "step": self.step}
+            | ({"notes": list(self.notes)} if self.notes else {}),
         )
 
     def done(self) -> bool:
@@ -322,30 +343,72 @@ class NormOptimalILC(_KnotILC):
             raise ConfigError("no-ilc: need s_rel >= 0, r_rel >= 0 and s_rel + r_rel > 0")
         self.s_rel, self.r_rel = float(s_rel), float(r_rel)
         self.delay_cycles = int(delay_cycles)
+        self.P: np.ndarray | None = None  # the lifted model per motor, first knot dropped
+        self._chol: list[Any] = []
+        self._r: list[float] = []
 
     def setup(self, ctx: TuningContext) -> None:
         super().setup(ctx)
-        self.loop = LoopModel.build(self.ref, self.nom, self.controller, self.delay_cycles)
-        self.out_idx = self.loop.output_grid()
-        self._factor(self.loop.lifted(self.ks.channel, self.out_idx))
+        self.use_model(
+            lambda: rigid_model(self.ref, self.nom, self.controller, self.delay_cycles),
+            self.ks.channel,
+            self.ref.n_samples,
+        )
 
     def error(self, rec: RunRecord | MeasuredRun) -> np.ndarray:
         return self.ks.error(rec, self.out_idx)
 
+    def use_model(self, build: Callable[[], LoopModel], channel: Channel, n_samples: int) -> bool:
+        """Learn with the lifted model ``build`` makes; False where it cannot be built or
+        factored on this robot (:class:`ModelConditionError`): the reason is recorded
+        (:meth:`fall_back`), and the update takes no step (the signals stay where they are)
+        until a model is given."""
+        try:
+            loop = build()
+            out_idx = loop.output_grid()
+            self._factor(self._lifted(loop, channel, out_idx))
+        except ModelConditionError as e:
+            self.fall_back(str(e))
+            self.P, self._chol, self._r = None, [], []
+            self.out_idx = ipo_knots(n_samples, self.controller.ipo_every)
+            return False
+        self.loop, self.out_idx = loop, out_idx
+        return True
+
+    @staticmethod
+    def _lifted(loop: LoopModel, channel: Channel, out_idx: np.ndarray) -> np.ndarray:
+        """The response the update learns with (the encoders')."""
+        return loop.lifted(channel, out_idx)
+
+    def fall_back(self, why: str) -> None:
+        """Record (``notes``, every later trial's ``info``) and warn why a model is not used."""
+        self.notes.append(why)
+        warnings.warn(f"{type(self).__name__}: {why}", ModelFallbackWarning, stacklevel=3)
+
     def _factor(self, P: np.ndarray) -> None:
-        self.P = P[:, :, 1:]  # the first knot is fixed (the run starts at rest on it)
-        self._chol = []
-        self._r = []
-        for Pi in self.P:
+        if not np.all(np.isfinite(P)):
+            raise ModelConditionError("the lifted model is not finite")
+        chol, rs = [], []
+        for i, Pi in enumerate(P[:, :, 1:]):
             A = Pi.T @ Pi
             scale = float(np.mean(np.diag(A)))
             s, r = self.s_rel * scale, self.r_rel * scale
-            self._chol.append(cho_factor(A + (s + r) * np.eye(len(A))))
-            self._r.append(r)
+            try:
+                chol.append(cho_factor(A + (s + r) * np.eye(len(A))))
+            except LinAlgError as e:
+                raise ModelConditionError(
+                    f"the lifted model of motor {i + 1} is not factorable ({e})"
+                ) from None
+            rs.append(r)
+        self.P = P[:, :, 1:]  # the first knot is fixed (the run starts at rest on it)
+        self._chol, self._r = chol, rs
 
     def delta(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """The norm-optimal step (M, n) for error ``e`` (N_out, n) at correction ``u``."""
+        """The norm-optimal step (M, n) for error ``e`` (N_out, n) at correction ``u`` (zero
+        without a model)."""
         du = np.zeros_like(u)
+        if self.P is None:
+            return du
         for i, (Pi, ch, r) in enumerate(zip(self.P, self._chol, self._r)):
             rhs = Pi.T @ e[:, i] - r * u[1:, i]
             du[1:, i] = cho_solve(ch, rhs)

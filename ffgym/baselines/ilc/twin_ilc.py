@@ -29,6 +29,7 @@ from ffgym.baselines.ilc.tuner import (
     NormOptimalILC,
     controller_of,
     interface_of,
+    rigid_model,
     same_reference,
 )
 from ffgym.baselines.ilc.twin import digital_twin
@@ -183,6 +184,7 @@ class TwinILC(NormOptimalILC):
         nom = cell.nominal
         ks = KnotSignals(ref, nom, controller, iface, base=model_start(ref, nom, controller, iface))
         ilc = lifted_ilc(ref, nom, controller, ks, self.s_rel, self.r_rel, self.delay_cycles)
+        self.notes.extend(n for n in ilc.notes if n not in self.notes)
         theta = self.residual_params()
         load = None
         if theta is not None:
@@ -207,9 +209,11 @@ def lifted_ilc(
     """A norm-optimal ILC update law for one task (no tuning context needed)."""
     ilc = NormOptimalILC(s_rel, r_rel, None, delay_cycles, ks.channel)
     ilc.controller = controller
-    ilc.loop = LoopModel.build(reference, nominal, controller, delay_cycles)
-    ilc.out_idx = ilc.loop.output_grid()
-    ilc._factor(ilc.loop.lifted(ks.channel, ilc.out_idx))
+    ilc.use_model(
+        lambda: rigid_model(reference, nominal, controller, delay_cycles),
+        ks.channel,
+        reference.n_samples,
+    )
     return ilc
 
 
