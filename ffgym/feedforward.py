@@ -21,7 +21,7 @@ from typing import Literal
 
 import numpy as np
 
-from ffgym.config import Interface
+from ffgym.config import ControllerConfig, Interface
 from ffgym.errors import ConfigError
 from ffgym.nominal import NominalModel
 from ffgym.record import FeedforwardSignals, Reference
@@ -56,6 +56,79 @@ class Limits:
             q_low=np.asarray(nominal.lower, float),
             q_high=np.asarray(nominal.upper, float),
         )
+
+    @classmethod
+    def published(cls, nominal: NominalModel, controller: ControllerConfig) -> Limits:
+        """The limits the controller publishes and :func:`check_signals` holds every trial
+        to (its overspeed window on the joint speed)."""
+        return cls.of(nominal, controller.overspeed_factor)
+
+
+#: share of each published limit a model-based tuner's signals keep within
+#: (:func:`within_limits`): the rest is left to the feedback and to the noise
+LIMIT_MARGIN = 0.95
+
+
+def within_limits(
+    interface: Interface,
+    ref: Reference,
+    limits: Limits,
+    ff: FeedforwardSignals,
+    margin: float = LIMIT_MARGIN,
+) -> FeedforwardSignals:
+    """``ff`` projected onto the box of the published ``limits`` shrunk by ``margin``: what
+    :func:`check_signals` accepts, with room to spare. ``q_c`` is clipped into the joint
+    range less ``(1 - margin) / 2`` of its span at each end (never tighter than ``q_d``,
+    which the range holds); ``v_ff`` and ``tau_ff`` into ``margin`` times the joint speed and
+    the peak torque. On ``position`` the derived speed is kept by scaling each joint's
+    offset from ``q_d`` (:func:`within_joint_speed`). Signals already within come back as
+    they are (the same object)."""
+    lo, hi = _range_box(ref, limits, margin)
+    q_c = np.asarray(ff.q_c, float)
+    if interface == "position":
+        q = np.clip(q_c, lo, hi) if np.any((q_c < lo) | (q_c > hi)) else q_c
+        q = within_joint_speed(ref, q, margin * limits.joint_speed)
+        if q is ff.q_c:
+            return ff
+        return for_interface("position", ref, q_c=q)
+    vmax, tmax = margin * limits.joint_speed, margin * limits.peak_torque
+    out = (
+        np.any((q_c < lo) | (q_c > hi))
+        or np.any(np.abs(ff.v_ff) > vmax)
+        or np.any(np.abs(ff.tau_ff) > tmax)
+    )
+    if not out:
+        return ff
+    return FeedforwardSignals(
+        q_c=np.clip(q_c, lo, hi),
+        v_ff=np.clip(ff.v_ff, -vmax, vmax),
+        tau_ff=np.clip(ff.tau_ff, -tmax, tmax),
+    )
+
+
+def _range_box(ref: Reference, limits: Limits, margin: float) -> tuple[np.ndarray, np.ndarray]:
+    """(N, n) bounds of ``q_c``: the joint range less the margin, widened to hold ``q_d``."""
+    edge = 0.5 * (1.0 - margin) * (limits.q_high - limits.q_low)
+    lo = np.minimum(limits.q_low + edge, ref.q)
+    hi = np.maximum(limits.q_high - edge, ref.q)
+    return lo, hi
+
+
+def within_joint_speed(ref: Reference, q_c: np.ndarray, speed: np.ndarray) -> np.ndarray:
+    """``q_c`` with each joint's offset from the reference scaled down, only where needed, so
+    that the speed the position interface derives from it (:func:`position_vff`) stays within
+    ``speed`` (rad/s per joint); ``q_c`` itself (the same object) where it does already."""
+    d = q_c - ref.q
+    grad = np.gradient(d, ref.dt, axis=0)  # the derived speed is qd + grad, linear in the offset
+    out: np.ndarray | None = None
+    for j in range(ref.n_joints):
+        over = np.abs(ref.qd[:, j] + grad[:, j]) > speed[j]
+        if over.any():  # |qd + s grad| <= lim at every sample: s <= (lim - sign(grad) qd) / |grad|
+            gk, vk = grad[over, j], ref.qd[over, j]
+            s = float(np.min((speed[j] - np.sign(gk) * vk) / np.abs(gk)))
+            out = np.array(q_c, float) if out is None else out
+            out[:, j] = ref.q[:, j] + max(s, 0.0) * d[:, j]
+    return q_c if out is None else out
 
 
 def position_vff(ref: Reference, q_c: np.ndarray) -> np.ndarray:

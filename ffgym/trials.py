@@ -54,7 +54,7 @@ def execute(cell: RobotCell, ff: FeedforwardSignals, seed: int) -> RunRecord | R
     why = check_signals(
         cell.interface,
         cell.reference,
-        Limits.of(cell.nominal, cell.controller.overspeed_factor),
+        Limits.published(cell.nominal, cell.controller),
         ff,
     )
     if why is not None:

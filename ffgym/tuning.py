@@ -132,7 +132,7 @@ class TaskView:
             reference=cell.reference,
             interface=cell.interface,
             controller=cell.controller,
-            limits=Limits.of(cell.nominal, cell.controller.overspeed_factor),
+            limits=Limits.published(cell.nominal, cell.controller),
             nominal=cell.nominal,
             robot=cell.robot.name,
             gears=cell.nominal.gears,

@@ -39,6 +39,7 @@ from scipy.signal import lfilter
 from ffgym.baselines.ilc.lifted import Channel, LoopModel, ModelConditionError, hat_basis
 from ffgym.config import ControllerConfig, GearDatasheet
 from ffgym.feedforward import Limits, for_interface
+from ffgym.feedforward import within_joint_speed as speed_bounded
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.precomp import joint_gains, pi_inverse
 from ffgym.parametrizations.sequence import ipo_knots
@@ -168,20 +169,10 @@ def within_joint_speed(
 ) -> np.ndarray:
     """``q_c`` with each joint's offset from the reference scaled down, only where needed, so
     that the speed the position interface derives from it stays within ``margin`` of the
-    joint speed: the drive refuses a faster command (:func:`ffgym.feedforward.check_signals`),
-    and a lead of 1 / kp on a position loop without velocity feedforward asks for one at a
-    sharp corner (``lange-path1``'s)."""
-    lim = margin * Limits.of(nominal).joint_speed
-    d = q_c - r.q
-    grad = np.gradient(d, r.dt, axis=0)  # the derived speed is qd + grad, linear in the offset
-    out = np.array(q_c, float)
-    for j in range(r.n_joints):
-        over = np.abs(r.qd[:, j] + grad[:, j]) > lim[j]
-        if over.any():  # |qd + s grad| <= lim at every sample: s <= (lim - sign(grad) qd) / |grad|
-            gk, vk = grad[over, j], r.qd[over, j]
-            s = float(np.min((lim[j] - np.sign(gk) * vk) / np.abs(gk)))
-            out[:, j] = r.q[:, j] + max(s, 0.0) * d[:, j]
-    return out
+    datasheet joint speed (:func:`ffgym.feedforward.within_joint_speed`): a lead of 1 / kp on
+    a position loop without velocity feedforward asks for more at a sharp corner
+    (``lange-path1``'s)."""
+    return np.array(speed_bounded(r, q_c, margin * Limits.of(nominal).joint_speed), float)
 
 
 # --------------------------------------------------------------------------- lifted model

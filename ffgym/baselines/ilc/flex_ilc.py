@@ -216,7 +216,9 @@ class FlexILC(TwinILC):
             rec = twin.run(reference, ks.signals(u), seed=0)
             if rec.fault is not None:
                 break
-            u = ilc.update(u, self._true_error(reference, ks, rec, ilc.out_idx) + extra, 1.0)
+            u = ks.project(
+                ilc.update(u, self._true_error(reference, ks, rec, ilc.out_idx) + extra, 1.0)
+            )
         return u
 
     @staticmethod
@@ -312,7 +314,9 @@ class FlexILC(TwinILC):
         gears = getattr(cell, "gears", None)
         inv = flexible_inverse(ref, nom, gears, controller.ipo_every)
         base = flex_start(ref, nom, controller, iface, gears, inv)
-        ks = KnotSignals(ref, nom, controller, iface, self.channel_opt, base=base)
+        ks = KnotSignals(
+            ref, nom, controller, iface, self.channel_opt, base, getattr(cell, "limits", None)
+        )
         ilc = NormOptimalILC(self.s_rel, self.r_rel, None, self.delay_cycles, ks.channel)
         ilc.controller = controller
         self.learn_with_model(ilc, ref, nom, controller, gears, ks.channel)

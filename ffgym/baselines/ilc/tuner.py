@@ -42,7 +42,7 @@ from ffgym.baselines.ilc.lifted import (
 )
 from ffgym.config import ControllerConfig
 from ffgym.errors import ConfigError
-from ffgym.feedforward import for_interface
+from ffgym.feedforward import Limits, for_interface, within_limits
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.sequence import apply_correction, ipo_knots
 from ffgym.plant.servo import derive_gains
@@ -78,8 +78,11 @@ class KnotSignals:
         interface: str,
         channel: Channel | None = None,
         base: FeedforwardSignals | None = None,
+        limits: Limits | None = None,
     ) -> None:
         self.reference = reference
+        # every signal stays within the published limits with a margin (within_limits)
+        self.limits = Limits.published(nominal, controller) if limits is None else limits
         self.interface = interface
         self.channel: Channel = channel or CHANNEL_OF_INTERFACE[interface]
         if self.channel == "tau_ff" and interface != "torque+velocity":
@@ -125,7 +128,13 @@ class KnotSignals:
         c = np.stack([np.interp(self._k, self.knots, u[:, i]) for i in range(u.shape[1])], axis=1)
         return c @ self.G if self.channel == "tau_ff" else c @ self.Ginv.T
 
-    def signals(self, u: np.ndarray) -> FeedforwardSignals:
+    def from_joint(self, c: np.ndarray) -> np.ndarray:
+        """Joint-side servo-grid correction (N, n) -> motor-side knot values (M, n)."""
+        ck = c[self.knots]
+        return ck @ self.Ginv if self.channel == "tau_ff" else ck @ self.G.T
+
+    def raw_signals(self, u: np.ndarray) -> FeedforwardSignals:
+        """The start signals plus the correction ``u``, limits not applied."""
         if not np.any(u):
             return self.base
         c = self.to_joint(u)
@@ -133,6 +142,29 @@ class KnotSignals:
         if self.channel == "tau_ff":
             return FeedforwardSignals(q_c=b.q_c, v_ff=b.v_ff, tau_ff=b.tau_ff + c)
         return apply_correction(b, self.interface, c, self.reference.dt)  # type: ignore[arg-type]
+
+    def signals(self, u: np.ndarray) -> FeedforwardSignals:
+        """The signals of correction ``u``, within the published limits by construction
+        (:func:`~ffgym.feedforward.within_limits`)."""
+        return within_limits(
+            self.interface,  # type: ignore[arg-type]
+            self.reference,
+            self.limits,
+            self.raw_signals(u),
+        )
+
+    def project(self, u: np.ndarray) -> np.ndarray:
+        """``u`` with its correction at the knots cut back to what the limits let through: the
+        ILC's iterate stays on the box its signals are projected onto (no wind-up where a
+        limit holds the signal); ``u`` itself where nothing is cut."""
+        raw = self.raw_signals(u)
+        held = self.signals(u)
+        if held is raw:
+            return u
+        c = getattr(held, self.channel) - getattr(self.base, self.channel)
+        out = self.from_joint(c)
+        out[0] = u[0]
+        return out
 
     def error(self, rec: RunRecord | MeasuredRun, idx: np.ndarray | None = None) -> np.ndarray:
         """Measured motor error theta_d - theta_meas (len(idx), n) at servo samples ``idx``
@@ -226,6 +258,7 @@ class _KnotILC(Tuner):
             self.interface,
             self.channel_opt,
             base=self.start_signals(),
+            limits=ctx.view.limits,
         )
         n = self.ref.n_joints
         u0 = self.initial_correction()
@@ -260,14 +293,14 @@ class _KnotILC(Tuner):
             e = self.error(record)
             if score < self.best_score:
                 self.best_score, self.best_u, self.best_e = float(score), self.u.copy(), e
-            self.u = self.update(self.u, e, self.step)
+            self.u = self.ks.project(self.update(self.u, e, self.step))
             return
         # rejected: learn again from the best correction with half the step
         self.step *= 0.5
         if self.best_e is None:
             self.u = 0.5 * self.u
         else:
-            self.u = self.update(self.best_u, self.best_e, self.step)
+            self.u = self.ks.project(self.update(self.best_u, self.best_e, self.step))
 
     def best(self) -> np.ndarray:
         return self.best_u.reshape(-1).copy()

@@ -120,7 +120,7 @@ class TwinILC(NormOptimalILC):
             rec = twin.run(reference, ks.signals(u), seed=0)
             if rec.fault is not None:
                 break
-            u = ilc.update(u, ks.error(rec, ilc.out_idx) + extra, 1.0)
+            u = ks.project(ilc.update(u, ks.error(rec, ilc.out_idx) + extra, 1.0))
         return u
 
     def _load_error(
@@ -182,7 +182,14 @@ class TwinILC(NormOptimalILC):
         controller = controller_of(cell)
         iface = interface_of(cell)
         nom = cell.nominal
-        ks = KnotSignals(ref, nom, controller, iface, base=model_start(ref, nom, controller, iface))
+        ks = KnotSignals(
+            ref,
+            nom,
+            controller,
+            iface,
+            base=model_start(ref, nom, controller, iface),
+            limits=getattr(cell, "limits", None),
+        )
         ilc = lifted_ilc(ref, nom, controller, ks, self.s_rel, self.r_rel, self.delay_cycles)
         self.notes.extend(n for n in ilc.notes if n not in self.notes)
         theta = self.residual_params()
@@ -244,5 +251,5 @@ def twin_refine(
         rec = twin.run(reference, ks.signals(u), seed=0)
         if rec.fault is not None:
             break
-        u = ilc.update(u, ks.error(rec, ilc.out_idx), 1.0)
+        u = ks.project(ilc.update(u, ks.error(rec, ilc.out_idx), 1.0))
     return ks.signals(u)

@@ -18,6 +18,7 @@ from ffgym.baselines.ilc.tuner import NormOptimalILC, controller_of, interface_o
 from ffgym.baselines.ilc.zero_shot_model import MLP, MODEL_FILE, propose
 from ffgym.envs.common import StalePlantWarning, plant_mismatch
 from ffgym.errors import ConfigError
+from ffgym.feedforward import within_limits
 from ffgym.record import FeedforwardSignals
 from ffgym.tuning import Trial, TuningContext
 
@@ -77,6 +78,7 @@ class ZeroShot(NormOptimalILC):
     def feedforward(self, cell: Any) -> FeedforwardSignals:
         if same_reference(cell.reference, self.ref):
             return self.ks.signals(self.best_u)
-        return propose(
+        ff = propose(
             self.mlp, cell.reference, cell.nominal, controller_of(cell), interface_of(cell)
         )
+        return within_limits(interface_of(cell), cell.reference, cell.limits, ff)  # type: ignore[arg-type]
