@@ -168,13 +168,16 @@ class FlexILC(TwinILC):
         response) with the reason recorded; where that fails too, no learning step (the
         start feedforward)."""
         n_s = reference.n_samples
-        if ilc.use_model(lambda: self._loop(reference, nominal, controller, gears), channel, n_s):
+        if ilc.use_model(
+            lambda: self._loop(reference, nominal, controller, gears), channel, n_s, self._lifted
+        ):
             return
         ilc.fall_back("learning with the rigid lifted model instead (twin-ilc's)")
         ilc.use_model(
             lambda: LoopModel.build(reference, nominal, controller, self.delay_cycles),
             channel,
             n_s,
+            self._lifted,
         )
 
     def _loop(

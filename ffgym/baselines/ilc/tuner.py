@@ -146,19 +146,17 @@ class KnotSignals:
     def signals(self, u: np.ndarray) -> FeedforwardSignals:
         """The signals of correction ``u``, within the published limits by construction
         (:func:`~ffgym.feedforward.within_limits`)."""
-        return within_limits(
-            self.interface,  # type: ignore[arg-type]
-            self.reference,
-            self.limits,
-            self.raw_signals(u),
-        )
+        return self._within(self.raw_signals(u))
+
+    def _within(self, ff: FeedforwardSignals) -> FeedforwardSignals:
+        return within_limits(self.interface, self.reference, self.limits, ff)  # type: ignore[arg-type]
 
     def project(self, u: np.ndarray) -> np.ndarray:
         """``u`` with its correction at the knots cut back to what the limits let through: the
         ILC's iterate stays on the box its signals are projected onto (no wind-up where a
         limit holds the signal); ``u`` itself where nothing is cut."""
         raw = self.raw_signals(u)
-        held = self.signals(u)
+        held = self._within(raw)
         if held is raw:
             return u
         c = getattr(held, self.channel) - getattr(self.base, self.channel)
@@ -391,15 +389,22 @@ class NormOptimalILC(_KnotILC):
     def error(self, rec: RunRecord | MeasuredRun) -> np.ndarray:
         return self.ks.error(rec, self.out_idx)
 
-    def use_model(self, build: Callable[[], LoopModel], channel: Channel, n_samples: int) -> bool:
+    def use_model(
+        self,
+        build: Callable[[], LoopModel],
+        channel: Channel,
+        n_samples: int,
+        lifted: Callable[[LoopModel, Channel, np.ndarray], np.ndarray] | None = None,
+    ) -> bool:
         """Learn with the lifted model ``build`` makes; False where it cannot be built or
-        factored on this robot (:class:`ModelConditionError`): the reason is recorded
+        factored on this robot (:class:`ModelConditionError`); ``lifted``: the response
+        learnt with (default :meth:`_lifted`, the encoders'). False: the reason is recorded
         (:meth:`fall_back`), and the update takes no step (the signals stay where they are)
         until a model is given."""
         try:
             loop = build()
             out_idx = loop.output_grid()
-            self._factor(self._lifted(loop, channel, out_idx))
+            self._factor((lifted or self._lifted)(loop, channel, out_idx))
         except ModelConditionError as e:
             self.fall_back(str(e))
             self.P, self._chol, self._r = None, [], []
