@@ -26,16 +26,23 @@ score end the tuning before the budget.
 
 from __future__ import annotations
 
+import warnings
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from scipy.linalg import cho_factor, cho_solve
+from scipy.linalg import LinAlgError, cho_factor, cho_solve
 from scipy.signal import butter, filtfilt
 
-from ffgym.baselines.ilc.lifted import CHANNEL_OF_INTERFACE, Channel, LoopModel
+from ffgym.baselines.ilc.lifted import (
+    CHANNEL_OF_INTERFACE,
+    Channel,
+    LoopModel,
+    ModelConditionError,
+)
 from ffgym.config import ControllerConfig
 from ffgym.errors import ConfigError
-from ffgym.feedforward import for_interface
+from ffgym.feedforward import Limits, for_interface, within_limits
 from ffgym.nominal import NominalModel
 from ffgym.parametrizations.sequence import apply_correction, ipo_knots
 from ffgym.plant.servo import derive_gains
@@ -71,8 +78,11 @@ class KnotSignals:
         interface: str,
         channel: Channel | None = None,
         base: FeedforwardSignals | None = None,
+        limits: Limits | None = None,
     ) -> None:
         self.reference = reference
+        # every signal stays within the published limits with a margin (within_limits)
+        self.limits = Limits.published(nominal, controller) if limits is None else limits
         self.interface = interface
         self.channel: Channel = channel or CHANNEL_OF_INTERFACE[interface]
         if self.channel == "tau_ff" and interface != "torque+velocity":
@@ -118,7 +128,13 @@ class KnotSignals:
         c = np.stack([np.interp(self._k, self.knots, u[:, i]) for i in range(u.shape[1])], axis=1)
         return c @ self.G if self.channel == "tau_ff" else c @ self.Ginv.T
 
-    def signals(self, u: np.ndarray) -> FeedforwardSignals:
+    def from_joint(self, c: np.ndarray) -> np.ndarray:
+        """Joint-side servo-grid correction (N, n) -> motor-side knot values (M, n)."""
+        ck = c[self.knots]
+        return ck @ self.Ginv if self.channel == "tau_ff" else ck @ self.G.T
+
+    def raw_signals(self, u: np.ndarray) -> FeedforwardSignals:
+        """The start signals plus the correction ``u``, limits not applied."""
         if not np.any(u):
             return self.base
         c = self.to_joint(u)
@@ -126,6 +142,27 @@ class KnotSignals:
         if self.channel == "tau_ff":
             return FeedforwardSignals(q_c=b.q_c, v_ff=b.v_ff, tau_ff=b.tau_ff + c)
         return apply_correction(b, self.interface, c, self.reference.dt)  # type: ignore[arg-type]
+
+    def signals(self, u: np.ndarray) -> FeedforwardSignals:
+        """The signals of correction ``u``, within the published limits by construction
+        (:func:`~ffgym.feedforward.within_limits`)."""
+        return self._within(self.raw_signals(u))
+
+    def _within(self, ff: FeedforwardSignals) -> FeedforwardSignals:
+        return within_limits(self.interface, self.reference, self.limits, ff)  # type: ignore[arg-type]
+
+    def project(self, u: np.ndarray) -> np.ndarray:
+        """``u`` with its correction at the knots cut back to what the limits let through: the
+        ILC's iterate stays on the box its signals are projected onto (no wind-up where a
+        limit holds the signal); ``u`` itself where nothing is cut."""
+        raw = self.raw_signals(u)
+        held = self._within(raw)
+        if held is raw:
+            return u
+        c = getattr(held, self.channel) - getattr(self.base, self.channel)
+        out = self.from_joint(c)
+        out[0] = u[0]
+        return out
 
     def error(self, rec: RunRecord | MeasuredRun, idx: np.ndarray | None = None) -> np.ndarray:
         """Measured motor error theta_d - theta_meas (len(idx), n) at servo samples ``idx``
@@ -139,6 +176,17 @@ class KnotSignals:
         ok = idx < rec.n_samples
         out[ok] = e[idx[ok]]
         return out
+
+
+class ModelFallbackWarning(UserWarning):
+    """A model-based tuner met a model it cannot use on this robot and fell back."""
+
+
+def rigid_model(
+    reference: Reference, nominal: NominalModel, controller: ControllerConfig, delay_cycles: int
+) -> LoopModel:
+    """The rigid lifted loop model of one task (``no-ilc``'s and ``twin-ilc``'s)."""
+    return LoopModel.build(reference, nominal, controller, delay_cycles)
 
 
 def q_filter(u: np.ndarray, cutoff_hz: float | None, ipo_dt: float) -> np.ndarray:
@@ -177,6 +225,7 @@ class _KnotILC(Tuner):
         self.tol = float(tol)
         self.step0 = float(step)
         self.patience = int(patience)
+        self.notes: list[str] = []  # why a model was not used (NormOptimalILC.use_model)
 
     # hooks ---------------------------------------------------------------
     def start_signals(self) -> FeedforwardSignals | None:
@@ -207,6 +256,7 @@ class _KnotILC(Tuner):
             self.interface,
             self.channel_opt,
             base=self.start_signals(),
+            limits=ctx.view.limits,
         )
         n = self.ref.n_joints
         u0 = self.initial_correction()
@@ -217,12 +267,14 @@ class _KnotILC(Tuner):
         self.step = self.step0
         self.history: list[dict[str, Any]] = []
         self._stale = 0  # runs since the best score last improved by more than 1 %
+        self.notes = []
 
     def ask(self) -> Trial:
         return Trial(
             signals=self.ks.signals(self.u),
             purpose="tune",
-            info={"iteration": len(self.history), "step": self.step},
+            info={"iteration": len(self.history), "step": self.step}
+            | ({"notes": list(self.notes)} if self.notes else {}),
         )
 
     def done(self) -> bool:
@@ -239,14 +291,14 @@ class _KnotILC(Tuner):
             e = self.error(record)
             if score < self.best_score:
                 self.best_score, self.best_u, self.best_e = float(score), self.u.copy(), e
-            self.u = self.update(self.u, e, self.step)
+            self.u = self.ks.project(self.update(self.u, e, self.step))
             return
         # rejected: learn again from the best correction with half the step
         self.step *= 0.5
         if self.best_e is None:
             self.u = 0.5 * self.u
         else:
-            self.u = self.update(self.best_u, self.best_e, self.step)
+            self.u = self.ks.project(self.update(self.best_u, self.best_e, self.step))
 
     def best(self) -> np.ndarray:
         return self.best_u.reshape(-1).copy()
@@ -322,30 +374,79 @@ class NormOptimalILC(_KnotILC):
             raise ConfigError("no-ilc: need s_rel >= 0, r_rel >= 0 and s_rel + r_rel > 0")
         self.s_rel, self.r_rel = float(s_rel), float(r_rel)
         self.delay_cycles = int(delay_cycles)
+        self.P: np.ndarray | None = None  # the lifted model per motor, first knot dropped
+        self._chol: list[Any] = []
+        self._r: list[float] = []
 
     def setup(self, ctx: TuningContext) -> None:
         super().setup(ctx)
-        self.loop = LoopModel.build(self.ref, self.nom, self.controller, self.delay_cycles)
-        self.out_idx = self.loop.output_grid()
-        self._factor(self.loop.lifted(self.ks.channel, self.out_idx))
+        self.use_model(
+            lambda: rigid_model(self.ref, self.nom, self.controller, self.delay_cycles),
+            self.ks.channel,
+            self.ref.n_samples,
+        )
 
     def error(self, rec: RunRecord | MeasuredRun) -> np.ndarray:
         return self.ks.error(rec, self.out_idx)
 
+    def use_model(
+        self,
+        build: Callable[[], LoopModel],
+        channel: Channel,
+        n_samples: int,
+        lifted: Callable[[LoopModel, Channel, np.ndarray], np.ndarray] | None = None,
+    ) -> bool:
+        """Learn with the lifted model ``build`` makes; False where it cannot be built or
+        factored on this robot (:class:`ModelConditionError`); ``lifted``: the response
+        learnt with (default :meth:`_lifted`, the encoders'). False: the reason is recorded
+        (:meth:`fall_back`), and the update takes no step (the signals stay where they are)
+        until a model is given."""
+        try:
+            loop = build()
+            out_idx = loop.output_grid()
+            self._factor((lifted or self._lifted)(loop, channel, out_idx))
+        except ModelConditionError as e:
+            self.fall_back(str(e))
+            self.P, self._chol, self._r = None, [], []
+            self.out_idx = ipo_knots(n_samples, self.controller.ipo_every)
+            return False
+        self.loop, self.out_idx = loop, out_idx
+        return True
+
+    @staticmethod
+    def _lifted(loop: LoopModel, channel: Channel, out_idx: np.ndarray) -> np.ndarray:
+        """The response the update learns with (the encoders')."""
+        return loop.lifted(channel, out_idx)
+
+    def fall_back(self, why: str) -> None:
+        """Record (``notes``, every later trial's ``info``) and warn why a model is not used."""
+        self.notes.append(why)
+        warnings.warn(f"{type(self).__name__}: {why}", ModelFallbackWarning, stacklevel=3)
+
     def _factor(self, P: np.ndarray) -> None:
-        self.P = P[:, :, 1:]  # the first knot is fixed (the run starts at rest on it)
-        self._chol = []
-        self._r = []
-        for Pi in self.P:
+        if not np.all(np.isfinite(P)):
+            raise ModelConditionError("the lifted model is not finite")
+        chol, rs = [], []
+        for i, Pi in enumerate(P[:, :, 1:]):
             A = Pi.T @ Pi
             scale = float(np.mean(np.diag(A)))
             s, r = self.s_rel * scale, self.r_rel * scale
-            self._chol.append(cho_factor(A + (s + r) * np.eye(len(A))))
-            self._r.append(r)
+            try:
+                chol.append(cho_factor(A + (s + r) * np.eye(len(A))))
+            except LinAlgError as e:
+                raise ModelConditionError(
+                    f"the lifted model of motor {i + 1} is not factorable ({e})"
+                ) from None
+            rs.append(r)
+        self.P = P[:, :, 1:]  # the first knot is fixed (the run starts at rest on it)
+        self._chol, self._r = chol, rs
 
     def delta(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
-        """The norm-optimal step (M, n) for error ``e`` (N_out, n) at correction ``u``."""
+        """The norm-optimal step (M, n) for error ``e`` (N_out, n) at correction ``u`` (zero
+        without a model)."""
         du = np.zeros_like(u)
+        if self.P is None:
+            return du
         for i, (Pi, ch, r) in enumerate(zip(self.P, self._chol, self._r)):
             rhs = Pi.T @ e[:, i] - r * u[1:, i]
             du[1:, i] = cho_solve(ch, rhs)

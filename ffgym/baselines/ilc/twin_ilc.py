@@ -29,6 +29,7 @@ from ffgym.baselines.ilc.tuner import (
     NormOptimalILC,
     controller_of,
     interface_of,
+    rigid_model,
     same_reference,
 )
 from ffgym.baselines.ilc.twin import digital_twin
@@ -119,7 +120,7 @@ class TwinILC(NormOptimalILC):
             rec = twin.run(reference, ks.signals(u), seed=0)
             if rec.fault is not None:
                 break
-            u = ilc.update(u, ks.error(rec, ilc.out_idx) + extra, 1.0)
+            u = ks.project(ilc.update(u, ks.error(rec, ilc.out_idx) + extra, 1.0))
         return u
 
     def _load_error(
@@ -181,8 +182,16 @@ class TwinILC(NormOptimalILC):
         controller = controller_of(cell)
         iface = interface_of(cell)
         nom = cell.nominal
-        ks = KnotSignals(ref, nom, controller, iface, base=model_start(ref, nom, controller, iface))
+        ks = KnotSignals(
+            ref,
+            nom,
+            controller,
+            iface,
+            base=model_start(ref, nom, controller, iface),
+            limits=getattr(cell, "limits", None),
+        )
         ilc = lifted_ilc(ref, nom, controller, ks, self.s_rel, self.r_rel, self.delay_cycles)
+        self.notes.extend(n for n in ilc.notes if n not in self.notes)
         theta = self.residual_params()
         load = None
         if theta is not None:
@@ -207,9 +216,11 @@ def lifted_ilc(
     """A norm-optimal ILC update law for one task (no tuning context needed)."""
     ilc = NormOptimalILC(s_rel, r_rel, None, delay_cycles, ks.channel)
     ilc.controller = controller
-    ilc.loop = LoopModel.build(reference, nominal, controller, delay_cycles)
-    ilc.out_idx = ilc.loop.output_grid()
-    ilc._factor(ilc.loop.lifted(ks.channel, ilc.out_idx))
+    ilc.use_model(
+        lambda: rigid_model(reference, nominal, controller, delay_cycles),
+        ks.channel,
+        reference.n_samples,
+    )
     return ilc
 
 
@@ -240,5 +251,5 @@ def twin_refine(
         rec = twin.run(reference, ks.signals(u), seed=0)
         if rec.fault is not None:
             break
-        u = ilc.update(u, ks.error(rec, ilc.out_idx), 1.0)
+        u = ks.project(ilc.update(u, ks.error(rec, ilc.out_idx), 1.0))
     return ks.signals(u)
