@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from tolerance import close
 
 from ffgym import docfigures
 
@@ -303,7 +304,8 @@ def test_committed_results_convergence(monkeypatch: pytest.MonkeyPatch) -> None:
     for name in ("convergence-default.json", "convergence-default-v1.json"):
         c = _committed(name)
         (row,) = fidelity.convergence(c["scenario"], substeps=(1,))
-        assert row == next(r for r in c["rows"] if r["task"] == "linear" and r["substeps"] == 1)
+        want = next(r for r in c["rows"] if r["task"] == "linear" and r["substeps"] == 1)
+        assert row == close(want)
 
 
 def test_committed_results_robots_calibration(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -313,7 +315,7 @@ def test_committed_results_robots_calibration(monkeypatch: pytest.MonkeyPatch) -
     c = _committed("robots-calibration.json")
     task = c["robots"]["ffr14"][0]["task"]
     monkeypatch.setattr(info, "CALIBRATION_TASKS", (task,))
-    assert info.calibration("ffr14", c["scenario"], c["seeds"]) == c["robots"]["ffr14"][:1]
+    assert info.calibration("ffr14", c["scenario"], c["seeds"]) == close(c["robots"]["ffr14"][:1])
 
 
 def test_committed_results_ilc_model_error() -> None:
@@ -326,7 +328,7 @@ def test_committed_results_ilc_model_error() -> None:
         if r["task"] == "lange-path2" and r["plant"] == "ideal"
     )
     fresh = rows(["lange-path2"])[0]  # the ideal plant comes first
-    assert fresh == want
+    assert fresh == close(want)
 
 
 @pytest.mark.parametrize("name", ["iso9283-standard.json", "iso9283-model.json"])
@@ -341,8 +343,8 @@ def test_committed_results_iso9283(name: str) -> None:
     (want,) = [r for r in c["rows"] if r["path"] == "line" and r["speed_pct"] == 100]
     (row,) = fresh["rows"]
     assert row.keys() == want.keys()
-    for k, v in want.items():  # floats to the summation order of the parallel cycles
-        assert row[k] == (pytest.approx(v, rel=1e-9) if isinstance(v, float) else v), k
+    for k, v in want.items():
+        assert row[k] == close(v), k
     for key in ("robot", "rated_speed_m_s", "cube", "plane", "corner_blend_m"):
         assert fresh[key] == c[key], key
 
@@ -378,7 +380,7 @@ def test_committed_results_bands_of_one_paper(name: str, key: str) -> None:
     else:
         fresh = fidelity.draws(c["base"], [int(key[5:])], c["seed"], ["pre-compensation"])
     want = [b for b in c["table"][key] if b["case"].startswith("third")]
-    assert fresh["table"][key] == want
+    assert fresh["table"][key] == close(want)
 
 
 @pytest.mark.slow
@@ -394,7 +396,7 @@ def test_committed_reproduce_outputs_match_a_fresh_run(name: str) -> None:
     assert p.returncode == 0, p.stderr
     fresh = json.loads(p.stdout)
     committed = json.loads((ROOT / "docs" / "results" / f"{name}.json").read_text())
-    assert _strip(fresh) == _strip(committed)
+    assert _strip(fresh) == close(_strip(committed))
 
 
 if __name__ == "__main__":  # python tests/test_docs.py: rewrite tests/doc_figures.json

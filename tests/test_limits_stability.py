@@ -16,7 +16,7 @@ from ffgym.baselines.ilc.flex_ilc import FlexILC
 from ffgym.baselines.ilc.lifted import LoopModel, ModelConditionError
 from ffgym.baselines.ilc.tuner import ModelFallbackWarning, NormOptimalILC
 from ffgym.benchmarks import harness
-from ffgym.benchmarks.suites import JobSpec
+from ffgym.benchmarks.harness.suites import JobSpec
 from ffgym.cell import RobotCell
 from ffgym.config import RobotSpec, load_robot, shipped_robots
 from ffgym.feedforward import LIMIT_MARGIN, Limits, check_signals, within_limits
@@ -167,7 +167,7 @@ def test_flex_ilc_falls_back_with_a_recorded_reason_where_its_model_is_ill_condi
 ) -> None:
     """A two-mass model that overflows (the UR10's before the damper's bound): flex-ilc learns
     with the rigid model instead and says why; where that fails too it keeps its start."""
-    from ffgym.benchmarks.jobs import job_seeds, make_cell
+    from ffgym.benchmarks.harness.jobs import job_seeds, make_cell
 
     spec = JobSpec(
         "limits", "fast-circle", "flex-ilc", 0, 2, "rmse", task_defs={"fast-circle": FAST_CIRCLE}
