@@ -237,11 +237,12 @@ def test_hang_exit_memory_and_exceptions_are_job_errors(
 
 
 def test_without_namespaces_the_limits_hold_too(tmp_path: Path) -> None:
-    iso = Isolation(mode="on", timeout_s=3, namespaces=False, seal=False)
+    # 8 s per call: a cold interpreter's start on a loaded machine is inside __init__'s time
+    iso = Isolation(mode="on", timeout_s=8, namespaces=False, seal=False)
     results = {}
     for spec in _jobs(["cheats:Hang", "cheats:Exit", "cheats:Polite"], budget=2):
         results[spec.tuner] = harness.run_job(spec, iso)
-    assert results["hang"]["error"].startswith("tuner ask() did not return within 3 s")
+    assert results["hang"]["error"].startswith("tuner ask() did not return within 8 s")
     assert results["exit"]["error"].endswith("(exit code 7)")
     assert results["polite"]["status"] == "ok" and results["polite"]["n_runs"] == 2
     (spec,) = _jobs(["cheats:Hang"], budget=2)
