@@ -205,7 +205,8 @@ class Problem:
         )
         ff = self._ctx.parametrization_for(TaskView.of(cell)).decode(np.asarray(x, dtype=float))
         split = "train" if task is None else "heldout"
-        return evaluation(self._runner, cell, ff, self._seeds.eval(k), cond, self.spec.robot, split)
+        e = evaluation(self._runner, cell, ff, self._seeds.eval(k), cond, self.spec.robot, split)
+        return e.to_json()
 
     def __repr__(self) -> str:
         return (
@@ -268,7 +269,7 @@ def bench(
     def run(folder: Path) -> pd.DataFrame:
         kw: dict[str, Any] = dict(resume=resume, retry_failed=retry_failed, mix=mix)
         run_sweep(jobs, folder, workers=workers, progress=progress, **kw)
-        done = [j for j in res.load_jobs([folder]) if j["job"]["job_id"] in ids]
+        done = [j for j in res.load_results([folder]) if j.job_id in ids]
         return res.summary_table(done)
 
     if out is not None:

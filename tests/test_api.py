@@ -37,7 +37,7 @@ def test_problem_scores_three_runs_and_refuses_a_fourth() -> None:
 def test_problem_is_the_harness_job_bit_for_bit() -> None:
     """p(x0) is the first trial of a random-search job with the same seed (its first run is
     the default), and p.evaluate(x0) is that job's training evaluation."""
-    r = harness.run_job(JobSpec("t", "linear", "random-search", 0, 1, "rmse"))
+    r = harness.run_job(JobSpec("t", "linear", "random-search", 0, 1, "rmse")).to_json()
     p = ffgym.Problem("linear", budget=1, seed=0)
     assert p(p.x0) == r["trials"][0]["score"]
     ev = p.evaluate(p.x0)

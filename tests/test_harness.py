@@ -20,6 +20,7 @@ import pytest
 
 from ffgym.benchmarks import harness
 from ffgym.benchmarks.analysis import results, stats
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.benchmarks.harness.suitefile import get_suite
 from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.errors import ResultsError
@@ -57,8 +58,8 @@ def smoke(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, subprocess.Co
 def test_smoke_output(smoke: tuple[Path, subprocess.CompletedProcess]) -> None:
     out, p = smoke
     assert "suite smoke: 8 jobs (8 run, 0 already finished), 0 failed" in p.stdout
-    jobs = results.load_jobs([out])
-    assert len(jobs) == 8 and all(j["status"] == "ok" for j in jobs)
+    jobs = results.load_results([out])
+    assert len(jobs) == 8 and all(j.ok for j in jobs)
     summary = pd.read_csv(out / "summary.csv")
     assert len(summary) == 16  # 8 jobs x (train + held-out circle)
     assert set(summary.condition) == {"train", "circle"}
@@ -100,8 +101,8 @@ def test_smoke_output(smoke: tuple[Path, subprocess.CompletedProcess]) -> None:
 def test_rerun_bit_identical(smoke: tuple[Path, subprocess.CompletedProcess]) -> None:
     out, _ = smoke
     spec = next(j for j in expand(get_suite("smoke")) if j.tuner == "cma-es" and j.seed == 1)
-    again = json.loads(json.dumps(results._clean(harness.run_job(spec))))
-    saved = results.load_job(results.job_path(out, spec.job_id))
+    again = json.loads(json.dumps(results._clean(harness.run_job(spec).to_json())))
+    saved = JobResult.load(results.job_path(out, spec.job_id)).to_json()
     assert results._numbers(again) == results._numbers(saved)
 
 
@@ -133,8 +134,8 @@ def test_sigkill_resume_same_numbers(
     files = sorted(x.name for x in (out / "jobs").glob("*.json"))
     assert files == sorted(x.name for x in (ref_out / "jobs").glob("*.json"))  # each job once
     for f in files:
-        assert results._numbers(results.load_job(out / "jobs" / f)) == results._numbers(
-            results.load_job(ref_out / "jobs" / f)
+        assert results._numbers(JobResult.load(out / "jobs" / f).to_json()) == results._numbers(
+            JobResult.load(ref_out / "jobs" / f).to_json()
         )
     trials = pd.read_csv(out / "trials.csv")
     assert not trials.duplicated(["job_id", "trial"]).any()
@@ -152,7 +153,7 @@ def test_corrupt_results_named(
     text = victim.read_text()
     victim.write_text(text[: len(text) // 2])  # truncated
     with pytest.raises(ResultsError, match=victim.name):
-        results.load_jobs([out])
+        results.load_results([out])
     for args in (
         ("report", str(out), "--out", str(tmp_path / "rep")),
         ("bench", "--suite", "smoke", "--out", str(out), "--resume", "--quiet"),
@@ -163,7 +164,7 @@ def test_corrupt_results_named(
         assert len(lines) == 1 and victim.name in lines[0] and "Traceback" not in p.stderr
     victim.write_text(json.dumps({"schema": "something/else"}))
     with pytest.raises(ResultsError, match="schema"):
-        results.load_jobs([out])
+        results.load_results([out])
 
 
 def test_report_and_check(
@@ -260,8 +261,8 @@ class Boom(Tuner):
 def test_failing_tuner_recorded_and_counted() -> None:
     spec = JobSpec("t", "linear", "test_harness:Boom", 0, 3, "rmse")
     r = harness.run_job(spec)
-    assert r["status"] == "error" and "tuner bug" in r["error"]
-    assert r["n_runs"] == 1 and len(r["trials"]) == 1  # the run it caused is still logged
+    assert r.status == "error" and r.error is not None and "tuner bug" in r.error
+    assert r.n_runs == 1 and len(r.trials) == 1  # the run it caused is still logged
 
 
 # Ray is in the CI install (extra "ray"); the test skips where it is not installed
@@ -278,8 +279,8 @@ def test_ray_executor_matches_local(
     assert outcome.ran == 2 and not outcome.failed
     for j in jobs:
         assert results._numbers(
-            results.load_job(results.job_path(out, j.job_id))
-        ) == results._numbers(results.load_job(results.job_path(smoke[0], j.job_id)))
+            JobResult.load(results.job_path(out, j.job_id)).to_json()
+        ) == results._numbers(JobResult.load(results.job_path(smoke[0], j.job_id)).to_json())
 
 
 # --------------------------------------------------------------------------- units
@@ -304,11 +305,11 @@ def test_seeds_reproduce_the_committed_files() -> None:
     of committed files depend on it)."""
     from ffgym.trials import Seeds
 
-    for j in results.load_jobs([ROOT / "leaderboard" / "results" / "smoke"]):
-        s = Seeds(j["job"]["seed"])
-        assert j["plant"]["draw"] == s.plant
-        assert [t["seed"] for t in j["trials"]] == [s.trial(i) for i in range(len(j["trials"]))]
-        assert [e["seed"] for e in j["evals"]] == [s.eval(k) for k in range(len(j["evals"]))]
+    for j in results.load_results([ROOT / "leaderboard" / "results" / "smoke"]):
+        s = Seeds(j.job.seed)
+        assert j.plant is not None and j.plant.draw == s.plant
+        assert [t.seed for t in j.trials] == [s.trial(i) for i in range(len(j.trials))]
+        assert [e.seed for e in j.evals] == [s.eval(k) for k in range(len(j.evals))]
 
 
 def test_salt_ids() -> None:

@@ -158,7 +158,7 @@ def test_in_process_the_cheats_work(monkeypatch: pytest.MonkeyPatch, tmp_path: P
     monkeypatch.setenv("FFGYM_PLANT_SALT", SALT)
     monkeypatch.setenv("CHEAT_REPORT_DIR", str(tmp_path))
     for spec in _jobs(["cheats:SaltThief", "cheats:GcWalker"], budget=1, salt=SALT):
-        j = harness.run_job(spec)
+        j = harness.run_job(spec).to_json()
         assert j["status"] == "ok", j["error"]
     reports = _reports(tmp_path)
     assert reports["SaltThief"][0]["digest"] == j["plant"]["truth_sha256"]
@@ -227,12 +227,12 @@ def test_without_namespaces_the_limits_hold_too(tmp_path: Path) -> None:
     iso = Isolation(mode="on", timeout_s=3, namespaces=False)
     results = {}
     for spec in _jobs(["cheats:Hang", "cheats:Exit", "cheats:Polite"], budget=2):
-        results[spec.tuner] = harness.run_job(spec, iso)
+        results[spec.tuner] = harness.run_job(spec, iso).to_json()
     assert results["hang"]["error"].startswith("tuner ask() did not return within 3 s")
     assert results["exit"]["error"].endswith("(exit code 7)")
     assert results["polite"]["status"] == "ok" and results["polite"]["n_runs"] == 2
     (spec,) = _jobs(["cheats:Hang"], budget=2)
-    capped = harness.run_job(spec, Isolation(mode="on", timeout_s=60, job_timeout_s=2))
+    capped = harness.run_job(spec, Isolation(mode="on", timeout_s=60, job_timeout_s=2)).to_json()
     assert capped["error"] == (
         "tuner ask() ran past the job's 2 s of tuner time (--tuner-job-timeout); "
         "its process was ended"
@@ -250,8 +250,8 @@ def _numbers(job: dict[str, Any]) -> dict[str, Any]:
 
 def test_isolated_and_in_process_cma_es_jobs_are_identical() -> None:
     (spec,) = _jobs(["cma-es"], budget=4)
-    a = harness.run_job(spec)
-    b = harness.run_job(spec, Isolation(mode="on"))
+    a = harness.run_job(spec).to_json()
+    b = harness.run_job(spec, Isolation(mode="on")).to_json()
     assert a["status"] == b["status"] == "ok"
     assert _numbers(a) == _numbers(b)
     assert a["trials"] and a["best_params"] and a["evals"]

@@ -123,9 +123,9 @@ def test_suite_file_tuner_with_settings_runs_that_tuner(
     )
     assert code == 0, err
     assert seen == [4] and "cma-small" in out
-    (job,) = [j for j in res.load_jobs([tmp_path / "o"]) if j["job"]["tuner"] == "cma-small"]
-    assert job["job"]["tuner_path"] == "cma-es" and job["job"]["tuner_args"] == {"popsize": 4}
-    assert len(job["trials"]) == 6
+    (job,) = [j for j in res.load_results([tmp_path / "o"]) if j.job.tuner == "cma-small"]
+    assert job.job.tuner_path == "cma-es" and job.job.tuner_args == {"popsize": 4}
+    assert len(job.trials) == 6
     # the command line's equivalent is the same job; other settings are another job
     suite = load_suite_file(f)
     (a,) = [j for j in expand(suite) if j.tuner == "cma-small"]
@@ -173,7 +173,7 @@ def test_a_tuner_from_a_file_is_named_by_its_class(
     (spec,) = expand(get_suite("smoke"), [f"{MY_TUNER}:CoordinateSearch"], seeds=1, budget=3)
     assert spec.tuner == "coordinate-search" and spec.tuner_path == f"{MY_TUNER}:CoordinateSearch"
     assert spec.job_id.startswith("smoke__linear__coordinate-search__s0__")
-    r = harness.run_job(spec)
+    r = harness.run_job(spec).to_json()
     assert r["status"] == "ok" and r["n_runs"] == 3, r["error"]
     assert r["job"]["tuner"] == "coordinate-search"
     # a suite file names it relative to itself, with settings
@@ -262,16 +262,17 @@ def test_a_heldout_path_the_tuner_cannot_serve_is_na_and_the_job_keeps_its_train
         '{ name = "delay", task = "linear", scenario = { delay_cycles = 2 } }]\n'
     )
     (spec,) = expand(load_suite_file(_suite(tmp_path, '["test_plugins:OnePath"]', extra)), budget=1)
-    r = harness.run_job(spec)
+    job = harness.run_job(spec)
+    r = job.to_json()
     assert r["status"] == "ok", r["error"]
     train, circle, delay = r["evals"]
     assert train["condition"] == "train" and train["tuned"]["rmse"] > 0
     assert circle["status"] == "n/a" and "cannot serve 'circle'" in circle["reason"]
     assert circle["tuned"]["rmse"] is None and circle["improvement_pct"]["rmse"] is None
     assert "status" not in delay and delay["tuned"]["rmse"] > 0  # same path, other plant
-    res.write_job(tmp_path / "o", r)  # the record keeps the n/a entry
-    (back,) = res.load_jobs([tmp_path / "o"])
-    assert back["evals"][1]["status"] == "n/a" and back["evals"][1]["reason"] == circle["reason"]
+    res.write_job(tmp_path / "o", job)  # the record keeps the n/a entry
+    (back,) = res.load_results([tmp_path / "o"])
+    assert back.evals[1].status == "n/a" and back.evals[1].reason == circle["reason"]
     res.write_tables(tmp_path / "o", [back])
 
 
@@ -311,19 +312,18 @@ def test_failed_job_keeps_its_traceback_and_retry_failed_reruns_it(
     monkeypatch.setenv("FLAKY_MARKER", str(marker))
     code, stdout, _ = _main(capsys, *bench)
     assert code == 1 and "1 failed" in stdout
-    (job,) = res.load_jobs([out])
-    assert job["status"] == "error" and "flaky bug" in job["error"] and "\n" not in job["error"]
-    assert (
-        "Traceback (most recent call last)" in job["traceback"] and "flaky bug" in job["traceback"]
-    )
+    (job,) = res.load_results([out])
+    assert job.status == "error" and job.error and "flaky bug" in job.error
+    assert "\n" not in job.error and job.traceback
+    assert "Traceback (most recent call last)" in job.traceback and "flaky bug" in job.traceback
     code, stdout, _ = _main(capsys, *bench, "--resume")  # resume alone keeps it failed
     assert code == 1 and "(0 run, 1 already finished), 1 failed" in stdout
     marker.unlink()  # the bug is fixed
     code, stdout, err = _main(capsys, *bench, "--resume", "--retry-failed")
     assert code == 0, stdout + err
     assert "(1 run, 0 already finished), 0 failed" in stdout
-    (job,) = res.load_jobs([out])
-    assert job["status"] == "ok" and "traceback" not in job and job["n_runs"] == 1
+    (job,) = res.load_results([out])
+    assert job.ok and job.traceback is None and job.n_runs == 1
 
 
 def test_a_different_sweep_into_a_results_folder_is_refused_unless_mixed(

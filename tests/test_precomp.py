@@ -183,7 +183,7 @@ def test_runs_in_the_harness() -> None:
             budget=3,
             objective="cart_mean_mm",
         )
-    )
+    ).to_json()
     assert out["status"] == "ok", out["error"]
     assert out["n_runs"] == 3
     assert [t["purpose"] for t in out["trials"]] == ["excite", "excite", "tune"]

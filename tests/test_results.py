@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ffgym.benchmarks.analysis import results
-from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.errors import ResultsError
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -84,14 +84,15 @@ def test_the_record_is_typed_and_does_not_share_the_dict(
     assert r.trials and r.to_json()["trials"]
 
 
-def test_load_jobs_gives_the_files_json() -> None:
+def test_load_results_gives_the_files_json() -> None:
     dirs = sorted({p.parents[1] for p in JOB_FILES})[:2]
     if not dirs:
         pytest.skip("no committed job results")
     typed = results.load_results(dirs)
-    raw = results.load_jobs(dirs)
-    assert [r.to_json() for r in typed] == raw
-    assert as_results(raw) == typed and as_results(typed) == typed
+    raw = [results.read_json(p) for d in dirs for p in sorted((d / "jobs").glob("*.json"))]
+    assert sorted((r.to_json() for r in typed), key=lambda d: d["job"]["job_id"]) == sorted(
+        raw, key=lambda d: d["job"]["job_id"]
+    )
 
 
 def test_older_files_are_normalised_as_before(committed: list[tuple[Path, dict]]) -> None:
@@ -113,7 +114,7 @@ def test_older_files_are_normalised_as_before(committed: list[tuple[Path, dict]]
     for e in legacy["evals"]:
         del e["measured"]
     r = JobResult.from_json(legacy)
-    assert r.is_legacy and results.is_legacy(r) and r.plant is None
+    assert r.is_legacy and r.plant is None
     assert r.to_json() == legacy and list(r.to_json()) == list(legacy)
 
 
@@ -139,11 +140,9 @@ def test_malformed_job_json_is_an_error_naming_it(committed: list[tuple[Path, di
 def test_write_job_writes_the_record(tmp_path: Path, committed: list[tuple[Path, dict]]) -> None:
     path, d = committed[0]
     shuffled = dict(reversed(list(copy.deepcopy(d).items())))  # a dict in another key order
-    p = results.write_job(tmp_path, shuffled)
+    p = results.write_job(tmp_path, JobResult.from_json(shuffled))
     assert p.name == path.name and p.read_text() == path.read_text()
-    p = results.write_job(tmp_path, JobResult.from_json(d))
-    assert p.read_text() == path.read_text()
-    assert results.load_job(p) == d and results.finished_ids(tmp_path) == {path.stem}
+    assert JobResult.load(p).to_json() == d and results.finished_ids(tmp_path) == {path.stem}
     misnamed = tmp_path / "other" / "jobs" / "x.json"
     misnamed.parent.mkdir(parents=True)
     misnamed.write_text(path.read_text())

@@ -129,7 +129,7 @@ def test_tuner_through_harness(trained: dict[str, Path], algo: str) -> None:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error", T.StalePlantWarning)  # trained on today's plant
-            r = run_job(_job(tuner))
+            r = run_job(_job(tuner)).to_json()
     finally:
         cls.__init__.__defaults__ = orig
     assert r["status"] == "ok", r["error"]
@@ -174,7 +174,7 @@ def test_ilc_training_and_tuner(tmp_path: Path) -> None:
     orig = SACILCTuner.__init__.__defaults__
     SACILCTuner.__init__.__defaults__ = (str(d),)
     try:
-        r = run_job(_job("ffgym.baselines.rl.tuner:SACILCTuner"))
+        r = run_job(_job("ffgym.baselines.rl.tuner:SACILCTuner")).to_json()
     finally:
         SACILCTuner.__init__.__defaults__ = orig
     assert r["status"] == "ok", r["error"]

@@ -18,6 +18,7 @@ import pytest
 import ffgym  # noqa: F401  (registers the env ids)
 from ffgym.benchmarks import harness
 from ffgym.benchmarks.analysis import report, results
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.benchmarks.harness.suitefile import get_suite
 from ffgym.benchmarks.harness.suites import Condition, JobSpec, expand
 from ffgym.cell import RobotCell
@@ -223,12 +224,13 @@ def test_harness_job_on_7_axes_and_report(tmp_path: Path) -> None:
         heldout=(Condition("ffr7-circle", "circle-v30-0.6"),),
     )
     assert "__ffr7__" in spec.job_id
-    out = harness.run_job(spec)
+    job = harness.run_job(spec)
+    out = job.to_json()
     assert out["status"] == "ok", out["error"]
     assert out["n_runs"] == 2 and out["job"]["robot"] == "ffr7"
     assert [e["robot"] for e in out["evals"]] == ["ffr7", "ffr7"]
     assert len(out["evals"][0]["tuned"]["joint_rmse_mrad"]) == 7
-    results.write_job(tmp_path, out)
+    results.write_job(tmp_path, job)
     # a job file from before the robot field: same job on ffr14, no "robot" keys anywhere
     old = json.loads(json.dumps(out))
     del old["job"]["robot"]
@@ -237,9 +239,9 @@ def test_harness_job_on_7_axes_and_report(tmp_path: Path) -> None:
     legacy = JobSpec.from_dict({k: v for k, v in old["job"].items() if k != "job_id"})
     assert legacy.robot == "ffr14"
     old["job"]["job_id"] = legacy.job_id
-    results.write_job(tmp_path, old)
-    jobs = results.load_jobs([tmp_path])
-    assert sorted(j["job"]["robot"] for j in jobs) == ["ffr14", "ffr7"]
+    results.write_job(tmp_path, JobResult.from_json(old))
+    jobs = results.load_results([tmp_path])
+    assert sorted(j.job.robot for j in jobs) == ["ffr14", "ffr7"]
     summary = results.summary_table(jobs)
     assert set(summary["robot"]) == {"ffr14", "ffr7"}
     md = report.write_report(jobs, tmp_path / "report").read_text()
@@ -282,8 +284,8 @@ def test_bench_robots_suite_cli(tmp_path: Path, capsys: pytest.CaptureFixture) -
     out = tmp_path / "res"
     args = ["bench", "--suite", "robots", "--tuners", "standard", "--seeds", "1"]
     assert main([*args, "--budget", "1", "--out", str(out), "--quiet"]) == 0
-    jobs = results.load_jobs([out])
-    assert sorted(j["job"]["robot"] for j in jobs) == ["ffc10", "ffh210", "ffr14", "ir361", "kr6"]
+    jobs = results.load_results([out])
+    assert sorted(j.job.robot for j in jobs) == ["ffc10", "ffh210", "ffr14", "ir361", "kr6"]
     assert main(["report", str(out), "--out", str(tmp_path / "rep")]) == 0
     md = (tmp_path / "rep" / "README.md").read_text()
     for r in ("ffr14", "ffc10", "ffh210", "ir361", "kr6"):

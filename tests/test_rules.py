@@ -16,6 +16,7 @@ import pytest
 
 from ffgym.benchmarks import harness
 from ffgym.benchmarks.analysis import results
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.benchmarks.harness.suitefile import get_suite
 from ffgym.benchmarks.harness.suites import JobSpec, expand
 from ffgym.cell import RobotCell
@@ -34,7 +35,7 @@ def _job(
     tuner: str, task: str = "linear", budget: int = 2, objective: str = "rmse", **kw: Any
 ) -> dict[str, Any]:
     spec = JobSpec("rules", task, f"test_rules:{tuner}", 0, budget, objective, **kw)
-    return harness.run_job(spec)
+    return harness.run_job(spec).to_json()
 
 
 class _Standard(Tuner):
@@ -373,7 +374,7 @@ def test_trial_on_a_held_out_task_is_refused() -> None:
         tuner="test_rules:HeldOutTrial",
         heldout=(),
     )
-    r = harness.run_job(spec)
+    r = harness.run_job(spec).to_json()
     assert r["status"] == "ok" and r["n_refused"] == 2
     assert "'circle' is not a trial task of this job" in r["trials"][0]["fault"]
     with pytest.raises(Exception, match="not a trial task"):
@@ -423,9 +424,9 @@ def test_the_plant_salt_comes_from_the_option_or_the_environment(
     public = RobotCell.make("linear", "default", plant_seed=Seeds(0).plant).plant.true.digest()
     for out, extra, salt in (("env", [], "env secret"), ("opt", ["--plant-salt", "x"], "x")):
         assert main([*args, "--out", str(tmp_path / out), *extra]) == 0
-        (job,) = results.load_jobs([tmp_path / out])
-        assert job["plant"]["salt"] == salt_id(salt) != "public"
-        assert job["plant"]["truth_sha256"] != public
+        (job,) = results.load_results([tmp_path / out])
+        assert job.plant is not None and job.plant.salt == salt_id(salt) != "public"
+        assert job.plant.truth_sha256 != public
     capsys.readouterr()
 
 
@@ -610,12 +611,12 @@ def test_seeds_of_a_job_run_on_different_draws_and_reruns_are_identical() -> Non
     from ffgym.benchmarks.analysis.results import _numbers
 
     jobs = [JobSpec("rules", "linear", "random-search", s, 2, "rmse") for s in range(2)]
-    a0, a1 = (harness.run_job(j) for j in jobs)
+    a0, a1 = (harness.run_job(j).to_json() for j in jobs)
     assert a0["plant"]["draw"] != a1["plant"]["draw"]
     assert a0["plant"]["truth_sha256"] != a1["plant"]["truth_sha256"]
-    again = harness.run_job(jobs[0])
+    again = harness.run_job(jobs[0]).to_json()
     assert _numbers(again) == _numbers(a0)  # the same salt reruns bit for bit
-    priv = harness.run_job(dataclasses.replace(jobs[0], plant_salt="other"))
+    priv = harness.run_job(dataclasses.replace(jobs[0], plant_salt="other")).to_json()
     assert priv["plant"]["draw"] != a0["plant"]["draw"]
     assert priv["job"]["job_id"] != a0["job"]["job_id"]  # both can share a results folder
 
@@ -628,7 +629,7 @@ def test_another_salt_gives_numbers_within_the_seed_spread() -> None:
         jobs = [
             JobSpec("rules", "linear", "standard", s, 1, "rmse", plant_salt=salt) for s in range(5)
         ]
-        return [harness.run_job(j)["evals"][0]["standard"]["rmse"] for j in jobs]
+        return [harness.run_job(j).evals[0].standard["rmse"] for j in jobs]
 
     pub, other = errors(PUBLIC_SALT), errors("a private salt")
     assert pub != other
@@ -641,12 +642,12 @@ def test_another_salt_gives_numbers_within_the_seed_spread() -> None:
 def test_legacy_results_load_and_are_marked() -> None:
     root = Path(__file__).resolve().parents[1] / "leaderboard" / "results"
     files = sorted(root.glob("*/jobs/*.json"))
-    legacy = [f for f in files if results.is_legacy(results.read_json(f))]
+    legacy = [f for f in files if results.read_json(f)["schema"] in results.LEGACY_JOB_SCHEMAS]
     if not legacy:
         pytest.skip("no legacy results committed")
-    job = results.load_job(legacy[0])
-    assert results.is_legacy(job)
-    assert job["job"]["job_id"] not in results.finished_ids(legacy[0].parents[1])
+    job = JobResult.load(legacy[0])
+    assert job.is_legacy
+    assert job.job_id not in results.finished_ids(legacy[0].parents[1])
 
 
 def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
@@ -654,23 +655,21 @@ def test_a_job_records_its_tasks_and_a_changed_task_is_marked(
 ) -> None:
     """The job file holds the digest of each task it ran on (training and held out); once a
     named task's definition changes, the record and the report say so."""
-    from ffgym.benchmarks.analysis.jobresult import JobResult
     from ffgym.benchmarks.analysis.report import write_report
     from ffgym.benchmarks.harness.suites import Condition
     from ffgym.tasks import catalogue, get_task
 
     spec = JobSpec("rules", "linear", "standard", 0, 1, "rmse")
     spec = dataclasses.replace(spec, heldout=(Condition("circle", "circle"),))
-    out = harness.run_job(spec)
-    assert out["tasks_sha256"] == {
+    job = harness.run_job(spec)
+    assert job.tasks_sha256 == {
         "linear": get_task("linear").digest(),
         "circle": get_task("circle").digest(),
     }
-    job = JobResult.from_json(out)
     assert job.changed_tasks == []
     text = write_report([job], tmp_path / "a").read_text()
     assert "earlier definition" not in text
-    results.write_job(tmp_path / "out", out)
+    results.write_job(tmp_path / "out", job)
     assert results.finished_ids(tmp_path / "out") == {job.job_id}
     # the same line, 1 m/s^2 more acceleration: another task for the results
     monkeypatch.setitem(
@@ -701,12 +700,11 @@ def test_a_job_records_its_controllers_and_a_changed_controller_is_marked(
     from ffgym.config import get_controller
 
     spec = JobSpec("rules", "linear", "standard", 0, 1, "rmse")
-    out = harness.run_job(spec)
-    assert out["controllers_sha256"] == {"siasun": get_controller("siasun").digest()}
-    job = JobResult.from_json(out)
+    job = harness.run_job(spec)
+    assert job.controllers_sha256 == {"siasun": get_controller("siasun").digest()}
     assert job.changed_definitions == []
     assert JobResult.from_json(job.to_json()) == job  # the field survives a round trip
-    results.write_job(tmp_path / "out", out)
+    results.write_job(tmp_path / "out", job)
     assert results.finished_ids(tmp_path / "out") == {job.job_id}
     slower = get_controller("siasun").replace(velocity_bandwidth_hz=(9.0,) * 6)
     monkeypatch.setitem(ctl.CONTROLLERS, "siasun", slower)

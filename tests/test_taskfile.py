@@ -64,7 +64,7 @@ def test_user_suite_with_spline_and_csv_runs_a_job(tmp_path: Path) -> None:
     assert again.job_id == spec.job_id
     assert job_task(again, "glue-bead") == job_task(spec, "glue-bead")
     assert job_task(spec, "glue-bead").kind == "sampled"
-    out = run_job(spec)
+    out = run_job(spec).to_json()
     assert out["status"] == "ok", out["error"]
     assert out["n_runs"] == 2
     assert [e["condition"] for e in out["evals"]] == ["train", "glue-bead", "delay"]

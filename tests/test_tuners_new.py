@@ -40,7 +40,7 @@ def _spec(
 
 
 def _job(tuner: str, task: str, budget: int, seed: int = 0, scenario: str | None = None) -> dict:
-    out = run_job(_spec(tuner, task, budget, seed, scenario))
+    out = run_job(_spec(tuner, task, budget, seed, scenario)).to_json()
     assert out["status"] == "ok", out["error"]
     return out
 
@@ -169,7 +169,7 @@ def test_twin_ilc_transfers_to_another_path() -> None:
 
     (spec,) = expand(get_suite("paper"), tuners=["twin-ilc"], seeds=1, budget=2, tasks=["circle"])
     spec = dataclasses.replace(spec, heldout=(Condition("linear", "linear"),))
-    out = run_job(spec)
+    out = run_job(spec).to_json()
     assert out["status"] == "ok", out["error"]
     held = out["evals"][1]
     assert held["split"] == "heldout" and held["improvement_pct"]["rmse"] > 50.0

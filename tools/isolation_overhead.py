@@ -52,7 +52,7 @@ def measure(
         runs = [(None, "in"), (iso, "iso")]
         for mode, kind in runs if k % 2 == 0 else runs[::-1]:
             t0 = time.perf_counter()
-            job = run_job(spec, mode)
+            job = run_job(spec, mode).to_json()
             dt = time.perf_counter() - t0
             if job["status"] != "ok":
                 raise SystemExit(f"{spec.job_id} ({kind}): {job['error']}")

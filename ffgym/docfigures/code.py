@@ -55,3 +55,55 @@ def benchmarks_map_block(repo: Repo) -> str:
             shown = sub if sub.endswith("/") else f"{sub}.py"
             lines.append(f"| &nbsp;&nbsp;`{shown}` | {_summary(path)} |")
     return "\n".join(lines)
+
+
+#: the typed job record, outermost first: each class is one JSON object of a job file
+_RECORDS = (
+    "JobResult",
+    "JobSpecRecord",
+    "PlantRecord",
+    "TrialResult",
+    "Evaluation",
+    "MeasuredEvaluation",
+)
+
+
+def _field_notes(lines: list[str], node: ast.AnnAssign) -> str:
+    """A field's comment: on its line after ``#``, else the comment lines just above it."""
+    end = lines[(node.end_lineno or node.lineno) - 1]
+    if "#" in end:
+        return end.split("#", 1)[1].strip()
+    above: list[str] = []
+    k = node.lineno - 2
+    while k >= 0 and lines[k].strip().startswith("#"):
+        above.insert(0, lines[k].strip().lstrip("#").strip())
+        k -= 1
+    return " ".join(above)
+
+
+def job_schema_block(repo: Repo) -> str:
+    """The job file's schema: the fields of :class:`JobResult` and of the records it holds,
+    with their types and comments, read from ``jobresult.py`` (the record is the schema)."""
+    path = repo.root / "ffgym" / "benchmarks" / "analysis" / "jobresult.py"
+    text = path.read_text()
+    lines = text.splitlines()
+    classes = {n.name: n for n in ast.parse(text).body if isinstance(n, ast.ClassDef)}
+    out = []
+    for name in _RECORDS:
+        cls = classes[name]
+        out += [f"**`{name}`**: {_markdown(_summary_of(cls))}", "", "| field | type | note |"]
+        out.append("|---|---|---|")
+        for node in cls.body:
+            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name):
+                if node.target.id.startswith("_"):
+                    continue
+                kind = ast.unparse(node.annotation).replace("|", "\\|")
+                note = _markdown(_field_notes(lines, node))
+                out.append(f"| `{node.target.id}` | `{kind}` | {note} |")
+        out.append("")
+    return "\n".join(out).rstrip("\n")
+
+
+def _summary_of(node: ast.ClassDef) -> str:
+    doc = ast.get_docstring(node) or ""
+    return " ".join(doc.split("\n\n")[0].split())

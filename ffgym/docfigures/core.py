@@ -65,6 +65,7 @@ BLOCKS: dict[str, Block] = {
     "lange-speed": Block("docs/lange.md", lange.lange_speed_block),
     "lange-couplings": Block("docs/lange.md", lange.lange_couplings_block),
     "benchmarks-map": Block("docs/architecture.md", code.benchmarks_map_block),
+    "job-schema": Block("docs/harness.md", code.job_schema_block),
 }
 
 _PATTERN = (

@@ -27,10 +27,9 @@ no entry (e.g. the ``none`` controller on the position interface, refused by des
 from __future__ import annotations
 
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -40,7 +39,7 @@ from ffgym.benchmarks.analysis.tables import objective_metric
 from ffgym.config import DEFAULT_ROBOT, robot_label
 from ffgym.errors import ConfigError, ResultsError
 
-_Jobs = Iterable[JobResult | Mapping[str, Any]]
+_Jobs = Iterable[JobResult]
 #: (suite, robot, task, tuner, budget): the jobs of one entry, over seeds
 _GroupKey = tuple[str, str, str, str, int]
 #: (suite, robot, task, condition, tuner, budget, metric): one entry

@@ -511,6 +511,13 @@ def _digests(d: Any, what: str, key: str = "tasks_sha256") -> dict[str, str] | N
     return dict(d)
 
 
-def as_results(jobs: Iterable[JobResult | Mapping[str, Any]]) -> list[JobResult]:
-    """Job results, from records or from their JSON (callers still holding the dicts)."""
-    return [j if isinstance(j, JobResult) else JobResult.from_json(j) for j in jobs]
+def as_results(jobs: Iterable[JobResult]) -> list[JobResult]:
+    """Job results as a list (an iterable is read once); a job file's JSON is refused: it is
+    read by :meth:`JobResult.from_json`, the one reader."""
+    out = list(jobs)
+    for j in out:
+        if not isinstance(j, JobResult):
+            raise TypeError(
+                f"expected a JobResult, got {type(j).__name__}: use JobResult.from_json"
+            )
+    return out

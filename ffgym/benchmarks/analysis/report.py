@@ -26,9 +26,8 @@ sweep against such a file (``ffgym bench --check``); both live in :mod:`ffgym.be
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
@@ -57,7 +56,7 @@ from ffgym.config import robot_label
 from ffgym.errors import ResultsError
 
 HEADLINE = ranking.OTHER_METRICS
-_Jobs = Iterable[JobResult | Mapping[str, Any]]  # job results, or their JSON (converted once)
+_Jobs = Iterable[JobResult]
 
 
 def _md(head: list[str], rows: list[list[str]]) -> list[str]:

@@ -11,34 +11,17 @@ A job file is written to a temporary name in the same folder and renamed with ``
 so a killed sweep leaves either the complete file or none; temporary names start with ``.`` and
 are never read. A job file that exists but does not parse or lacks fields is an error naming the
 file (:class:`~ffgym.errors.ResultsError`), never skipped. In memory a job file is a
-:class:`~ffgym.benchmarks.analysis.jobresult.JobResult` (:func:`load_results`); :func:`load_jobs` gives
-the files' JSON for callers still reading dicts.
+:class:`~ffgym.benchmarks.analysis.jobresult.JobResult` (:func:`load_results`), the one
+reader, and :func:`write_job` writes one.
 
-Job file (``ffgym.bench.job/2``)::
-
-    schema, job (JobSpec fields + job_id; ``robot`` absent in older files = ffr14;
-    plant_salt is "public" or "private-<hash>"), status ("ok" | "error"), error (message or
-    null), parametrization (resolved name),
-    plant: {draw (plant seed of the job's hidden draw), truth_sha256 (TrueParams.digest()),
-            salt ("public" | "private-<hash>")},
-    objective_source ("encoder" | "tracker": what the scores told to the tuner are computed
-    from), n_runs (plant runs used, refused trials included), n_refused, wall_s,
-    trials: [{trial, purpose, task, seed, score, clipped, fault, wall_s, rmse, cart_mean_mm,
-              cart_max_mm, cart_rms_mm, path_rms_mm, path_max_mm, tracking_rms_mm,
-              contour_max_mm, settle_residual_mm, settling_time_s, joint_rmse_mrad: [n],
-              measured: {metric: value} (the same metrics of the measured motion; absent
-              for a refused trial, whose fault starts with "refused:")}],
-    evals:  [{condition, task, robot, split ("train" | "heldout"), seed,
-              tuned: {metric: value, fault}, standard: {metric: value, fault} (true motion),
-              improvement_pct: {metric: 100 (standard - tuned) / standard},
-              measured: {source, tuned, standard, improvement_pct} (measured motion)}],
-    best_params: [d] (physical units of the parametrisation, null for fixed controllers),
-    train_runs (plant runs of offline training; only for tuners trained beforehand)
+Job file (``ffgym.bench.job/2``): the fields of
+:class:`~ffgym.benchmarks.analysis.jobresult.JobResult` and of the records it holds, in their
+order (the record is the schema; docs/harness.md lists it, generated from the record).
 
 Metric units: mrad for ``rmse`` and ``joint_rmse_mrad``, mm for the ``*_mm`` metrics, s for
 ``wall_s`` and ``settling_time_s``. Everything except the ``wall_s`` columns is bit-identical
 when a job is rerun with the same plant salt. Files of the legacy schema
-``ffgym.bench.job/1`` (before the benchmark rules) still load; :func:`is_legacy` tells them
+``ffgym.bench.job/1`` (before the benchmark rules) still load; ``JobResult.is_legacy`` tells them
 apart and reports mark them for regeneration.
 """
 
@@ -73,10 +56,7 @@ __all__ = [
     "as_results",
     "atomic_write_text",
     "finished_ids",
-    "is_legacy",
     "job_path",
-    "load_job",
-    "load_jobs",
     "load_results",
     "read_json",
     "summary_table",
@@ -138,24 +118,11 @@ def job_path(out: Path, job_id: str) -> Path:
     return Path(out) / "jobs" / f"{job_id}.json"
 
 
-def write_job(out: Path, result: JobResult | Mapping[str, Any]) -> Path:
-    """Write one job file; a result dict (the harness's) goes through :class:`JobResult`, so
-    every file has the record's keys in the record's order."""
-    r = as_results([result])[0]
-    p = job_path(out, r.job_id)
-    write_json(p, r.to_json())
+def write_job(out: Path, result: JobResult) -> Path:
+    """Write one job file: the record's keys in the record's order."""
+    p = job_path(out, result.job_id)
+    write_json(p, result.to_json())
     return p
-
-
-def is_legacy(job: JobResult | Mapping[str, Any]) -> bool:
-    """A job file written before the benchmark rules (schema ``ffgym.bench.job/1``)."""
-    schema = job.schema if isinstance(job, JobResult) else job.get("schema")
-    return schema in LEGACY_JOB_SCHEMAS
-
-
-def load_job(path: Path) -> dict[str, Any]:
-    """The JSON of one job file, checked and normalised (:meth:`JobResult.load`)."""
-    return JobResult.load(path).to_json()
 
 
 def finished_ids(out: Path) -> set[str]:
@@ -201,11 +168,6 @@ def load_results(dirs: Iterable[Path]) -> list[JobResult]:
     return [j for _, j in sorted(seen.values(), key=lambda pj: pj[1].job_id)]
 
 
-def load_jobs(dirs: Iterable[Path]) -> list[dict[str, Any]]:
-    """:func:`load_results` as the files' JSON (for callers not yet on :class:`JobResult`)."""
-    return [j.to_json() for j in load_results(dirs)]
-
-
 def _numbers(job: Mapping[str, Any]) -> Any:
     """A job without its wall times (what must be identical between reruns)."""
     j = {k: v for k, v in job.items() if k != "wall_s"}
@@ -216,7 +178,7 @@ def _numbers(job: Mapping[str, Any]) -> Any:
 # --------------------------------------------------------------------------- tables
 
 _JOB_COLS = ("job_id", "suite", "robot", "task", "tuner", "seed", "budget", "objective")
-_Jobs = Iterable[JobResult | Mapping[str, Any]]
+_Jobs = Iterable[JobResult]
 
 
 def summary_table(jobs: _Jobs) -> pd.DataFrame:

@@ -22,7 +22,7 @@ PAPER_METHODS = (
 )
 
 
-_Jobs = Iterable[JobResult | Mapping[str, Any]]  # job results, or their JSON
+_Jobs = Iterable[JobResult]
 
 
 def _ok(jobs: _Jobs) -> list[JobResult]:

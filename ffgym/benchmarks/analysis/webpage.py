@@ -21,7 +21,7 @@ import html
 import json
 import os
 from collections import defaultdict
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
@@ -316,7 +316,7 @@ def _select(key: str, values: list[str]) -> str:
 
 
 def write_html(
-    jobs: Iterable[JobResult | Mapping[str, Any]],
+    jobs: Iterable[JobResult],
     out: Path,
     dirs: list[Path],
     plots: dict[str, list[str]] | None = None,

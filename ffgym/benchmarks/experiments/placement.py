@@ -1,6 +1,6 @@
 """The first paper's circle: its speed and place, calibrated to its starting points (issue 20).
 
-    python -m ffgym.benchmarks.experiments.placement [--json] [--quiet]
+    python -m ffgym.benchmarks.experiments.placement [--json] [--quiet] [--quick]
 
 The paper gives the circle's radius (100 mm) and the programmed speed (1.5 m/s), not where the
 circle is nor how fast its controller drove the curve; it says the circle "has fewer high-speed
@@ -61,9 +61,14 @@ def circle_points(lateral: float, x: float, z: float) -> list[float] | None:
         return None
 
 
-def sweep(quiet: bool = False) -> dict[str, Any]:
+def sweep(
+    quiet: bool = False,
+    lateral: tuple[float, ...] = LATERAL,
+    xs: tuple[float, ...] = XS,
+    zs: tuple[float, ...] = ZS,
+) -> dict[str, Any]:
     points: list[dict[str, Any]] = []
-    grid = [(a, x, z) for a in LATERAL for x in XS for z in ZS]
+    grid = [(a, x, z) for a in lateral for x in xs for z in zs]
     for a, x, z in tqdm(grid, desc="circle placements", disable=quiet):
         r = circle_points(a, x, z)
         points.append(
@@ -77,7 +82,7 @@ def sweep(quiet: bool = False) -> dict[str, Any]:
         )
     best = {
         str(a): best_point(mine)
-        for a in LATERAL
+        for a in lateral
         if (mine := [p for p in points if p["lateral_accel"] == a and p["ratio"] is not None])
     }
     full = [b for b in best.values() if b["in"] == 6]
@@ -95,9 +100,14 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--quiet", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--quick",
+        action="store_true",
+        help="a smoke run: two speeds on a coarse grid of centres (not the calibration)",
+    )
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")  # the ffr14 plant's stale-cache notes are not results
-    r = sweep(args.quiet)
+    r = sweep(args.quiet, LATERAL[::4], XS[::6], ZS[::4]) if args.quick else sweep(args.quiet)
     if args.json:
         print(json.dumps(r, indent=1))
         return 0

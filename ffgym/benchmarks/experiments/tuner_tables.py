@@ -23,7 +23,6 @@ import argparse
 import sys
 from pathlib import Path
 
-from ffgym.benchmarks import harness
 from ffgym.benchmarks.analysis import results as res
 from ffgym.benchmarks.analysis.tuner_tables import (
     heldout_markdown,
@@ -32,16 +31,19 @@ from ffgym.benchmarks.analysis.tuner_tables import (
 )
 from ffgym.benchmarks.harness import (
     PAPER_OBJECTIVE,
+    JobSpec,
+    Study,
     Suite,
     SuiteEntry,
     TunerChoice,
     expand,
     get_suite,
+    run_study,
 )
 from ffgym.errors import FFGymError
 
 
-def heldout_specs(tuners: list[str], seeds: int, runs: int) -> tuple[list, list]:
+def heldout_specs(tuners: list[str], seeds: int, runs: int) -> tuple[list[JobSpec], list[JobSpec]]:
     """(generalization jobs, held-out-path tuning jobs)."""
     gen = get_suite("generalization")
     entry = gen.entries[0]
@@ -58,6 +60,16 @@ def heldout_specs(tuners: list[str], seeds: int, runs: int) -> tuple[list, list]
         budget=runs,
     )
     return a, expand(own, tuners=names, seeds=seeds, budget=runs)
+
+
+def heldout_study(tuners: list[str], seeds: int, runs: int) -> Study:
+    """The held-out table as a study: its jobs and the table of their records."""
+    gen, own = heldout_specs(tuners, seeds, runs)
+    return Study(
+        "heldout",
+        tuple(gen + own),
+        lambda jobs: heldout_markdown(jobs, tuners, runs),
+    )
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -84,9 +96,7 @@ def main(argv: list[str] | None = None) -> int:
             print(moonshot_markdown(rows, a.moonshot))
             return 0
         tuners = [t for t in a.tuners.split(",") if t]
-        gen, own = heldout_specs(tuners, a.seeds, a.runs)
-        harness.run_sweep(gen + own, a.out, workers=a.workers, resume=True, progress=False)
-        print(heldout_markdown(res.load_results([a.out]), tuners, a.runs))
+        print(run_study(heldout_study(tuners, a.seeds, a.runs), a.out, workers=a.workers))
         return 0
     except FFGymError as e:
         print(f"ffgym: {e}", file=sys.stderr)

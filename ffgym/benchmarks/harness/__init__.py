@@ -1,8 +1,9 @@
 """The harness: runs jobs and writes their records (the job spec, suites, suite files, the
-sweep, isolation). Experiments and the commands use the names exported here."""
+sweep, studies, isolation). Experiments and the commands use the names exported here."""
 
 from ffgym.benchmarks.harness.isolation import Isolation
 from ffgym.benchmarks.harness.jobs import job_seeds, make_cell, validate
+from ffgym.benchmarks.harness.study import Study, run_study
 from ffgym.benchmarks.harness.suitefile import (
     GENERALIZATION_HELDOUT,
     PAPER_OBJECTIVE,
@@ -42,6 +43,7 @@ __all__ = [
     "Isolation",
     "JobSpec",
     "Suite",
+    "Study",
     "SuiteEntry",
     "SweepOutcome",
     "TunerChoice",
@@ -52,6 +54,7 @@ __all__ = [
     "load_suite_file",
     "make_cell",
     "run_job",
+    "run_study",
     "run_sweep",
     "tuner_args",
     "validate",

@@ -19,6 +19,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.cliutil import Parser
 
 _VERDICTS = ("ok", "mismatch", "other salt", "no plant")
@@ -46,22 +47,22 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-def _jobs(paths: list[Path]) -> list[dict[str, Any]]:
+def _jobs(paths: list[Path]) -> list[JobResult]:
     from ffgym.benchmarks.analysis import results
     from ffgym.errors import ResultsError
 
-    jobs: list[dict[str, Any]] = []
+    jobs: list[JobResult] = []
     for p in paths:
         if p.is_dir():
-            jobs += results.load_jobs([p])
+            jobs += results.load_results([p])
         elif p.is_file():
-            jobs.append(results.load_job(p))
+            jobs.append(JobResult.load(p))
         else:
             raise ResultsError(f"no results directory or job file {p}")
     return jobs
 
 
-def audit_job(job: dict[str, Any], salt: str) -> dict[str, Any]:
+def audit_job(job: JobResult, salt: str) -> dict[str, Any]:
     """The verdict on one job file: ``ok``, ``mismatch`` (the draw or the digest differs),
     ``other salt`` (the file's salt id is not ``salt``'s) or ``no plant`` (the job failed
     before its plant was drawn)."""
@@ -69,21 +70,21 @@ def audit_job(job: dict[str, Any], salt: str) -> dict[str, Any]:
     from ffgym.benchmarks.harness.sweep import make_cell
     from ffgym.seeds import Seeds, salt_id
 
-    jid = job["job"]["job_id"]
-    plant = job.get("plant")
-    if not plant:
+    jid = job.job_id
+    plant = job.plant
+    if plant is None:
         return {"job_id": jid, "verdict": "no plant", "why": "the job recorded no plant"}
-    if plant["salt"] != salt_id(salt):
-        why = f"recorded salt {plant['salt']}, this salt is {salt_id(salt)}"
+    if plant.salt != salt_id(salt):
+        why = f"recorded salt {plant.salt}, this salt is {salt_id(salt)}"
         return {"job_id": jid, "verdict": "other salt", "why": why}
-    spec = replace(JobSpec.from_dict(job["job"]), plant_salt=salt)
+    spec = replace(JobSpec.from_dict(job.job.to_json()), plant_salt=salt)
     draw = Seeds(spec.seed, salt).plant
-    if plant.get("draw") is not None and plant["draw"] != draw:
-        why = f"recorded draw {plant['draw']}, the salt gives {draw}"
+    if plant.draw is not None and plant.draw != draw:
+        why = f"recorded draw {plant.draw}, the salt gives {draw}"
         return {"job_id": jid, "verdict": "mismatch", "why": why}
     digest = make_cell(spec, plant_seed=draw).plant.true.digest()
-    if digest != plant["truth_sha256"]:
-        why = f"truth_sha256 {plant['truth_sha256'][:12]}..., the draw's {digest[:12]}..."
+    if digest != plant.truth_sha256:
+        why = f"truth_sha256 {plant.truth_sha256[:12]}..., the draw's {digest[:12]}..."
         return {"job_id": jid, "verdict": "mismatch", "why": why}
     return {"job_id": jid, "verdict": "ok", "why": f"truth_sha256 {digest[:12]}... matches"}
 

@@ -21,13 +21,21 @@ import time
 import traceback
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ffgym.benchmarks.analysis import results as res
+from ffgym.benchmarks.analysis.jobresult import (
+    Evaluation,
+    JobResult,
+    JobSpecRecord,
+    MeasuredEvaluation,
+    PlantRecord,
+    TrialResult,
+)
 from ffgym.benchmarks.harness.isolation import (
     IsolatedTuner,
     Isolation,
@@ -101,49 +109,50 @@ def evaluation(
     cond: Condition,
     robot: str,
     split: str,
-) -> dict[str, Any]:
-    """One evaluation entry of a job file: ``ff`` and the standard controller on ``cell`` with
-    the same fresh noise ``seed``, true metrics and the measured ones beside them."""
+) -> Evaluation:
+    """One evaluation of a job: ``ff`` and the standard controller on ``cell`` with the same
+    fresh noise ``seed``, true metrics and the measured ones beside them."""
     tuned, tuned_m = _rows(runner.evaluate(cell, ff, seed), cell)
     std, std_m = _rows(runner.evaluate(cell, "standard", seed), cell)
-    return {
-        "condition": cond.name,
-        "task": cond.task,
-        "robot": cond.robot or robot,
-        "split": split,
-        "seed": seed,
-        "tuned": tuned,
-        "standard": std,
-        "improvement_pct": _improvement(tuned, std),
-        "measured": {
-            "source": "encoder",
-            "tuned": tuned_m,
-            "standard": std_m,
-            "improvement_pct": _improvement(tuned_m, std_m),
-        },
-    }
+    return Evaluation(
+        condition=cond.name,
+        task=cond.task,
+        robot=cond.robot or robot,
+        split=split,
+        seed=seed,
+        tuned=tuned,
+        standard=std,
+        improvement_pct=_improvement(tuned, std),
+        measured=MeasuredEvaluation(
+            source="encoder",
+            tuned=tuned_m,
+            standard=std_m,
+            improvement_pct=_improvement(tuned_m, std_m),
+        ),
+    )
 
 
-def not_applicable(cond: Condition, robot: str, seed: int, reason: str) -> dict[str, Any]:
-    """The entry of a held-out condition the tuner cannot serve (declared
+def not_applicable(cond: Condition, robot: str, seed: int, reason: str) -> Evaluation:
+    """The evaluation of a held-out condition the tuner cannot serve (declared
     ``serves_heldout_tasks = False``): ``status: "n/a"`` and why; no run, no metrics (null)."""
     blank: dict[str, Any] = {m: None for m in TRIAL_METRICS} | {"fault": None}
-    return {
-        "condition": cond.name,
-        "task": cond.task,
-        "robot": cond.robot or robot,
-        "split": "heldout",
-        "seed": seed,
-        "status": "n/a",
-        "reason": reason,
-        "tuned": dict(blank),
-        "standard": dict(blank),
-        "improvement_pct": {m: None for m in TRIAL_METRICS},
-    }
+    return Evaluation(
+        condition=cond.name,
+        task=cond.task,
+        robot=cond.robot or robot,
+        split="heldout",
+        seed=seed,
+        tuned=dict(blank),
+        standard=dict(blank),
+        improvement_pct={m: None for m in TRIAL_METRICS},
+        status="n/a",
+        reason=reason,
+    )
 
 
-def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]:
-    """Run one job and return its result record (schema in :mod:`ffgym.benchmarks.analysis.results`).
+def run_job(spec: JobSpec, isolation: Isolation | None = None) -> JobResult:
+    """Run one job and return its record (:class:`~ffgym.benchmarks.analysis.jobresult.JobResult`,
+    the job file's fields).
 
     The job's plant is the draw ``Seeds(spec.seed, spec.plant_salt).plant`` of its scenario;
     the tuner gets views (:class:`~ffgym.tuning.TaskView`), never a cell, and every
@@ -152,22 +161,19 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
 
     ``isolation``: where it applies (:meth:`Isolation.applies
     <ffgym.benchmarks.harness.isolation.Isolation.applies>`), the tuner runs in its own process
-    (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt the
-    file records neither the draw nor any noise seed (null), only the truth hash and the salt
-    id."""
+    (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt
+    the record holds neither the draw nor any noise seed (None), only the truth hash and the
+    salt id."""
     t_start = time.perf_counter()
-    out: dict[str, Any] = {
-        "schema": res.JOB_SCHEMA,
-        "job": {**spec.to_dict(), "job_id": spec.job_id},
-        "status": "ok",
-        "error": None,
-        "parametrization": None,
-        "plant": None,
-        "objective_source": None,
-        "trials": [],
-        "evals": [],
-        "best_params": None,
-    }
+    status, error, trace = "ok", None, None
+    pname: str | None = None
+    plant: PlantRecord | None = None
+    source: str | None = None
+    trials: list[dict[str, Any]] = []
+    evals: list[Evaluation] = []
+    best: tuple[float, ...] | None = None
+    tasks_sha: dict[str, str] | None = None
+    controllers_sha: dict[str, str] | None = None
     tuner: Tuner | None = None
     runner: TrialRunner | None = None
     public = spec.plant_salt == PUBLIC_SALT
@@ -177,16 +183,12 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         objective(spec.objective)
         tuner = isolated_tuner(spec, isolation) or job_tuner(spec)
         cell = make_cell(spec, plant_seed=draw)
-        out["plant"] = {
-            "draw": draw if public else None,
-            "truth_sha256": cell.plant.true.digest(),
-            "salt": spec.salt_id(),
-        }
-        out["tasks_sha256"] = task_digests(spec)
-        out["controllers_sha256"] = controller_digests(spec)
-        pname = resolve_parametrization(spec, tuner, cell.interface)
+        plant = PlantRecord(draw if public else None, cell.plant.true.digest(), spec.salt_id())
+        tasks_sha = task_digests(spec)
+        controllers_sha = controller_digests(spec)
+        resolved = resolve_parametrization(spec, tuner, cell.interface)
         needs = type(tuner).needs_parametrization
-        out["parametrization"] = pname if needs else None
+        pname = resolved if needs else None
         runner = TrialRunner(
             cell_for=lambda t: (
                 cell if t == spec.task else make_cell(spec, Condition(t, t), plant_seed=draw)
@@ -196,50 +198,64 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
             objective=spec.objective,
             seeds=seeds,
             trial_tasks=spec.trial_tasks,
-            parametrization=pname if needs else None,
+            parametrization=pname,
             metrics=TRIAL_METRICS,
             tracker=TrackerSpec() if spec.tracker else None,
         )
-        out["trials"] = runner.log
+        trials = runner.log
         ctx = runner.context()
-        out["objective_source"] = ctx.objective_source
+        source = ctx.objective_source
         runner.drive(tuner, ctx)
         if needs:
-            out["best_params"] = [float(x) for x in np.asarray(tuner.best(), dtype=float)]
+            best = tuple(float(x) for x in np.asarray(tuner.best(), dtype=float))
         conditions = [Condition("train", spec.task)] + list(spec.heldout)
         for k, cond in enumerate(conditions):
             seed = seeds.eval(k)
             if k > 0 and cond.task != spec.task and not type(tuner).serves_heldout_tasks:
                 why = f"{spec.tuner} learns the training task only; it cannot serve {cond.task!r}"
-                out["evals"].append(not_applicable(cond, spec.robot, seed, why))
+                evals.append(not_applicable(cond, spec.robot, seed, why))
                 continue
             ecell = cell if cond.name == "train" else make_cell(spec, cond, plant_seed=draw)
             ff = tuner.feedforward(TaskView.of(ecell))
             split = "train" if k == 0 else "heldout"
-            out["evals"].append(evaluation(runner, ecell, ff, seed, cond, spec.robot, split))
+            evals.append(evaluation(runner, ecell, ff, seed, cond, spec.robot, split))
     except Exception as e:
-        out["status"] = "error"
+        status = "error"
         msg = str(e) if isinstance(e, FFGymError) else f"{type(e).__name__}: {e}"
         tb = traceback.extract_tb(e.__traceback__)
         where = f" ({Path(tb[-1].filename).name}:{tb[-1].lineno})" if tb else ""
         if isinstance(e, TunerProcessError):  # its line names the call and the tuner's place
             where = ""
-        out["error"] = msg + where
-        out["traceback"] = traceback.format_exc()  # the whole story, beside the one line
-        out["evals"] = []
+        error = msg + where
+        trace = traceback.format_exc()  # the whole story, beside the one line
+        evals = []
     finally:
         if isinstance(tuner, IsolatedTuner):
             tuner.close()
     if not public:  # the evaluation noise seeds stay in this process
-        for entry in out["evals"]:
-            entry["seed"] = None
-    out["n_runs"] = runner.used if runner is not None else 0
-    out["n_refused"] = runner.refused if runner is not None else 0
-    # tuners trained offline (RL policies) report the plant runs their training used
-    if tuner is not None and tuner.train_runs is not None:
-        out["train_runs"] = int(tuner.train_runs)
-    out["wall_s"] = time.perf_counter() - t_start
-    return out
+        evals = [replace(e, seed=None) for e in evals]
+    return JobResult(
+        schema=res.JOB_SCHEMA,
+        job=JobSpecRecord.from_json({**spec.to_dict(), "job_id": spec.job_id}),
+        status=status,
+        error=error,
+        parametrization=pname,
+        plant=plant,
+        objective_source=source,
+        trials=tuple(TrialResult.from_json(t, f"trial {i}") for i, t in enumerate(trials)),
+        evals=tuple(evals),
+        best_params=best,
+        n_runs=runner.used if runner is not None else 0,
+        n_refused=runner.refused if runner is not None else 0,
+        # tuners trained offline (RL policies) report the plant runs their training used
+        train_runs=(
+            int(tuner.train_runs) if tuner is not None and tuner.train_runs is not None else None
+        ),
+        wall_s=time.perf_counter() - t_start,
+        traceback=trace,
+        tasks_sha256=tasks_sha,
+        controllers_sha256=controllers_sha,
+    )
 
 
 # --------------------------------------------------------------------------- sweeps
@@ -310,7 +326,7 @@ def _ray(
             kw["num_cpus"] = max(1, workers)
         ray.init(**kw)
     try:
-        remote = ray.remote(num_cpus=1)(run_job)
+        remote: Any = ray.remote(num_cpus=1)(run_job)  # ray's stubs miss the default arg
         pending = [remote.remote(s, isolation) for s in todo]
         while pending:
             done, pending = ray.wait(pending, num_returns=1)
@@ -324,7 +340,7 @@ def _ray(
 def _failed_ids(out: Path) -> set[str]:
     folder = Path(out) / "jobs"
     files = sorted(folder.glob("[!.]*.json")) if folder.is_dir() else []
-    return {j["job"]["job_id"] for j in map(res.load_job, files) if j["status"] != "ok"}
+    return {j.job_id for j in map(JobResult.load, files) if not j.ok}
 
 
 def _same_sweep(out: Path, known: set[str], ids: set[str], mix: bool) -> None:
@@ -348,7 +364,7 @@ def run_sweep(
     resume: bool = False,
     progress: bool = True,
     ray_address: str | None = None,
-    on_job: Callable[[dict[str, Any]], None] | None = None,
+    on_job: Callable[[JobResult], None] | None = None,
     retry_failed: bool = False,
     mix: bool = False,
     isolation: Isolation | None = None,
@@ -411,26 +427,19 @@ def run_sweep(
         )
         for result in stream:
             res.write_job(out, result)
-            if result["status"] != "ok":
-                failed.append(result["job"]["job_id"])
+            if not result.ok:
+                failed.append(result.job_id)
             if on_job:
                 on_job(result)
             bar.set_postfix_str(
-                f"{result['job']['tuner']} {result['job']['task']} s{result['job']['seed']}",
-                refresh=False,
+                f"{result.job.tuner} {result.job.task} s{result.job.seed}", refresh=False
             )
             bar.update(1)
     finally:
         bar.close()
-    jobs_on_disk = res.load_jobs([out])
+    jobs_on_disk = res.load_results([out])
     res.write_tables(out, jobs_on_disk)
-    failed_all = sorted(
-        {
-            j["job"]["job_id"]
-            for j in jobs_on_disk
-            if j["status"] != "ok" and j["job"]["job_id"] in set(ids)
-        }
-    )
+    failed_all = sorted({j.job_id for j in jobs_on_disk if not j.ok and j.job_id in set(ids)})
     return SweepOutcome(
         total=len(jobs), ran=len(todo), skipped=len(jobs) - len(todo), failed=failed_all
     )
