@@ -342,3 +342,10 @@ def test_measure_env_overhead_keys() -> None:
     r = measure_env_overhead(n=2)  # the performance table's figure: of LinearPath-v3
     assert set(r) == {"env_steps_per_s", "bare_runs_per_s", "overhead_pct"}
     assert r["env_steps_per_s"] > 0 and r["bare_runs_per_s"] > 0
+
+
+def test_every_id_passes_its_own_version_number() -> None:
+    from ffgym.envs.registration import ENV_SPECS
+
+    for env_id, (_, kwargs) in ENV_SPECS.items():
+        assert kwargs["version"] == int(env_id.rsplit("-v", 1)[1]), env_id

@@ -139,7 +139,7 @@ def _job(budget: int = 2, **kw: Any) -> tuple[dict[str, Any], JobSpec]:
         robot=spec.robot,
         tuner_args=tuple(sorted({"twin_iterations": 1, **kw}.items())),
     )
-    return harness.run_job(spec), spec
+    return harness.run_job(spec).to_json(), spec
 
 
 def test_flex_ilc_runs_within_a_tiny_budget_and_holds_no_true_value() -> None:

@@ -129,15 +129,6 @@ def tuner_class(name: str) -> type[Tuner]:
     return cls
 
 
-def display_name(name: str) -> str:
-    """The name reports show: a registered name itself, else the class's ``name`` attribute
-    (its class name if it sets none), never ``module:Class``."""
-    if not is_path(name):
-        return name
-    cls = tuner_class(name)
-    return cls.name or cls.__name__
-
-
 def check_args(name: str, args: dict[str, Any]) -> None:
     """ConfigError (one line) if the tuner's constructor takes no such keyword arguments."""
     if not args:

@@ -36,9 +36,9 @@ _BLANK = (480, 640, 3)
 
 #: where the reward comes from: the measurements (the harness's score of a trial) or the truth
 REWARD_SOURCES = ("measured", "true")
-#: reward and ``info`` behaviours of the ids (``-v0``; ``-v1``, ``-v2`` and ``-v3``): see the class
-#: docstring's version history
-VERSIONS = (0, 1)
+#: the env versions, each id's own number (``-v0`` ... ``-v3``): see the class docstring's
+#: version history (v0 has its own reward and ``info``; v1-v3 share theirs and differ in paths)
+VERSIONS = (0, 1, 2, 3)
 
 
 class PathTuningEnv(gym.Env):
@@ -126,7 +126,7 @@ class PathTuningEnv(gym.Env):
     (None: each task's own robot, ``Task.robot``; a shipped robot name or a URDF path),
     ``record`` (False), ``render_mode`` (None
     or ``"rgb_array"``: error curves and XY path of the last run via
-    :func:`ffgym.plots.run_rgb_array`), ``version`` (1; the ``-v0`` ids pass 0).
+    :func:`ffgym.plots.run_rgb_array`), ``version`` (the id's number; default 1: the reward and ``info`` of v1-v3).
 
     **Noise** each step draws a fresh plant noise seed from ``np_random``: envs reset with the
     same seed and stepped with the same actions are bit-for-bit identical; consecutive trials
@@ -140,8 +140,8 @@ class PathTuningEnv(gym.Env):
     ``circle-a10``: 10 m/s^2, 100 m/s^3), so their results stay what they were. v3: v2 on
     those paths as calibrated in ffgym 0.5 (``linear``: the tool orientation; both: 16 m/s^2,
     160 m/s^3; ``circle``: its speed and place); the v2 ids keep the ffgym 0.4 definitions
-    (``linear-v2``, ``circle-v2``). The class's ``version`` argument (0 or 1) is the reward
-    and ``info`` behaviour; the v2 and v3 ids pass 1.
+    (``linear-v2``, ``circle-v2``). Each id passes its own number as ``version``; the
+    reward and ``info`` are v0's for 0 and v1's for 1-3 (the versions differ in their paths).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 1}

@@ -6,7 +6,7 @@ _PATH = "ffgym.envs.path_tuning:PathTuningEnv"
 _ILC = "ffgym.envs.ilc:PathTuningILCEnv"
 
 #: env id -> (entry point, default kwargs). Variants are keyword arguments, not copied classes.
-#: ``version`` selects the behaviour of an id (the class docstrings' version history): the
+#: ``version`` is the id's own number (the class docstrings' version history): the
 #: ``-v0`` ids keep the reward of the true motion and their flat ``info``; ``-v2`` is ``-v1``
 #: on the first paper's paths with their Table-4 path profile; ``-v3`` is ``-v2`` on those
 #: paths as calibrated in ffgym 0.5 (the line's tool orientation, the circle's speed and place).
@@ -36,22 +36,22 @@ ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     # defined them (``linear-v2``, ``circle-v2``)
     "ffgym/LinearPath-v2": (
         _PATH,
-        {"task": "linear-v2", "parametrization": "vff-poly", "version": 1},
+        {"task": "linear-v2", "parametrization": "vff-poly", "version": 2},
     ),
     "ffgym/CircularPath-v2": (
         _PATH,
-        {"task": "circle-v2", "parametrization": "vff-poly", "version": 1},
+        {"task": "circle-v2", "parametrization": "vff-poly", "version": 2},
     ),
-    "ffgym/PathTuning-v2": (_PATH, {"task": "linear-v2", "version": 1}),
-    "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear-v2", "version": 1}),
+    "ffgym/PathTuning-v2": (_PATH, {"task": "linear-v2", "version": 2}),
+    "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear-v2", "version": 2}),
     # v3: the v2 envs on the first paper's paths as calibrated in ffgym 0.5 (``linear``, ``circle``)
-    "ffgym/LinearPath-v3": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 1}),
+    "ffgym/LinearPath-v3": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 3}),
     "ffgym/CircularPath-v3": (
         _PATH,
-        {"task": "circle", "parametrization": "vff-poly", "version": 1},
+        {"task": "circle", "parametrization": "vff-poly", "version": 3},
     ),
-    "ffgym/PathTuning-v3": (_PATH, {"task": "linear", "version": 1}),
-    "ffgym/PathTuningILC-v3": (_ILC, {"task": "linear", "version": 1}),
+    "ffgym/PathTuning-v3": (_PATH, {"task": "linear", "version": 3}),
+    "ffgym/PathTuningILC-v3": (_ILC, {"task": "linear", "version": 3}),
 }
 ENV_IDS: tuple[str, ...] = tuple(ENV_SPECS)
 #: the newest version of every id

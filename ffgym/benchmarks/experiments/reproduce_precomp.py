@@ -6,7 +6,7 @@ excitation runs, the controller identification, 15 averaged executions for the s
 time shift. Its compensation is then evaluated, with fresh noise and next to the standard
 controller (unity velocity feedforward) on the same noise, on the reference circle and on the
 two validation circles of Table 3. Trials run through the one trial loop
-(:class:`ffgym.trials.TrialRunner`) with the harness's seed scheme (:class:`ffgym.trials.Seeds`
+(:class:`ffgym.trials.TrialRunner`) with the harness's seed scheme (:class:`ffgym.seeds.Seeds`
 of the job seed): trial ``i`` uses ``trial(i)``, evaluation of case ``k`` uses ``eval(k)``; the
 plant is the scenario's reference draw. The tuner learns from measurements; the tables report
 the true Cartesian errors.

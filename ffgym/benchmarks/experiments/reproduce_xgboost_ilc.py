@@ -4,7 +4,7 @@ Runs the first paper's protocol (:mod:`.tuner`) on ``linear`` and ``circle`` (to
 interface, default scenario) through the one trial loop and prints its Tables 2, 3 and 4 beside
 ours. Every plant run of the tuner is counted in ``runs_used``; the before/after rows are three
 extra evaluation runs per task (standard, model, tuned) on one fresh noise seed never used in
-tuning (the evaluation stream of :class:`ffgym.trials.Seeds`). The tuner learns from measured
+tuning (the evaluation stream of :class:`ffgym.seeds.Seeds`). The tuner learns from measured
 joint errors; the tables report the true ones.
 
 Paper (first): "Data-Driven Feedforward Optimization Algorithm for Industrial Robots",

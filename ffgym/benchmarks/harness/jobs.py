@@ -40,7 +40,7 @@ __all__ = [
 
 def job_seeds(spec: JobSpec) -> Seeds:
     """The seed scheme of a job (plant draw, trial and evaluation noise), salted by its plant
-    salt: see :class:`ffgym.trials.Seeds`."""
+    salt: see :class:`ffgym.seeds.Seeds`."""
     if spec.plant_salt.startswith("private-"):
         raise ConfigError(
             "this job was read back from a result file of a private plant salt; rerun it with "

@@ -7,7 +7,7 @@ excitation runs included, each checked, counted and logged), then evaluates the 
 ``feedforward(view)`` with fresh noise on the training task and on every held-out condition,
 next to the standard controller with the same noise (a paired comparison). The leaderboard
 metrics are of the true motion; the measured ones (what a user sees) are reported beside them.
-Seeds follow :class:`~ffgym.trials.Seeds`, so a rerun with the same salt is bit-identical.
+Seeds follow :class:`~ffgym.seeds.Seeds`, so a rerun with the same salt is bit-identical.
 
 :func:`run_sweep` runs many jobs on local processes (default) or Ray, writes each finished job
 atomically (:mod:`ffgym.benchmarks.analysis.results`) and skips finished jobs with ``resume``.
