@@ -64,26 +64,13 @@ def test_version_is_the_installed_one() -> None:
 
 
 def test_no_main_in_the_tuners() -> None:
-    """Baselines are tuners only; commands live in ffgym.benchmarks.experiments. The old command
-    paths kept as aliases forward with runpy and define no main()."""
+    """Baselines are tuners only; commands live in ffgym.benchmarks.experiments."""
     offenders = [
         str(p.relative_to(PKG))
         for p in (PKG / "baselines").rglob("*.py")
         if "def main(" in p.read_text()
     ]
     assert offenders == []
-
-
-def test_deprecated_contract_path_still_imports_and_warns() -> None:
-    import importlib
-    import sys
-
-    sys.modules.pop("ffgym.baselines.base", None)
-    with pytest.warns(DeprecationWarning, match="ffgym.tuning"):
-        base = importlib.import_module("ffgym.baselines.base")
-    from ffgym.tuning import Tuner
-
-    assert base.Tuner is Tuner
 
 
 def test_benchmarks_map_is_generated_and_lists_every_module() -> None:
@@ -113,3 +100,22 @@ def test_analysis_never_imports_the_harness() -> None:
         imported="ffgym.benchmarks.harness",
         as_packages=True,
     )
+
+
+def test_every_tuner_package_is_in_the_independence_contract() -> None:
+    """The contract that tuner packages never import each other lists every package (and every
+    module) under ffgym/baselines/ but the registry: a new tuner package cannot slip past it."""
+    import tomllib
+
+    meta = tomllib.loads((PKG.parent / "pyproject.toml").read_text())
+    (contract,) = [
+        c for c in meta["tool"]["importlinter"]["contracts"] if c["type"] == "independence"
+    ]
+    base = PKG / "baselines"
+    here = {
+        f"ffgym.baselines.{p.stem}"
+        for p in base.iterdir()
+        if (p.is_dir() and (p / "__init__.py").is_file())
+        or (p.suffix == ".py" and p.name not in ("__init__.py", "registry.py"))
+    }
+    assert set(contract["modules"]) == here

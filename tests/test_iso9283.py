@@ -195,14 +195,3 @@ def test_cli_json_shape(capsys: pytest.CaptureFixture[str]) -> None:
     by = {(r["path"], r["speed_pct"]): r["AT_p_mm"] for r in rows}
     for n in ("line", "circle-large"):
         assert by[(n, 10)] < by[(n, 100)]
-
-
-def test_old_module_is_a_deprecated_re_export() -> None:
-    import importlib
-    import sys
-
-    sys.modules.pop("ffgym.iso9283", None)
-    with pytest.warns(DeprecationWarning, match="ffgym.benchmarks.experiments.iso9283"):
-        old = importlib.import_module("ffgym.iso9283")
-    assert old.main is iso.main and old.run_experiment is iso.run_experiment
-    assert old.PUBLISHED is iso.PUBLISHED

@@ -174,18 +174,3 @@ def test_task_file_measure_window(tmp_path: Path) -> None:
     (tmp_path / "bad.toml").write_text("[task]\n" + body + "measure = [0.8, 0.2]\n")
     with pytest.raises(ConfigError, match=r"bad\.toml: task\.measure: expected 0 <= from < to"):
         load_task_file(tmp_path / "bad.toml")
-
-
-@pytest.mark.parametrize("old", ["ffgym.paths", "ffgym.taskfile"])
-def test_old_import_paths_still_work_and_warn(old: str) -> None:
-    import importlib
-    import sys
-
-    import ffgym.benchmarks.harness.suitefile as suitefile
-    import ffgym.tasks as tasks
-
-    sys.modules.pop(old, None)  # import afresh: the warning is raised once, on import
-    with pytest.warns(DeprecationWarning, match=r"moved to ffgym\.tasks.*removed in 0\.4"):
-        mod = importlib.import_module(old)
-    new = {**vars(tasks), **vars(suitefile)}
-    assert mod.__all__ and all(getattr(mod, n) is new[n] for n in mod.__all__)
