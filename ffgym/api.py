@@ -33,7 +33,7 @@ from ffgym.benchmarks.harness.jobs import job_seeds, make_cell, parametrization_
 from ffgym.benchmarks.harness.suitefile import get_suite
 from ffgym.benchmarks.harness.suites import Condition, JobSpec, TunerChoice, expand
 from ffgym.benchmarks.harness.sweep import TRIAL_METRICS, evaluation, run_sweep
-from ffgym.config import get_scenario, load_robot
+from ffgym.config import DEFAULT_ROBOT, get_scenario, load_robot
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.metrics import objective as objective_fn
 from ffgym.parametrizations import Parametrization
@@ -107,7 +107,7 @@ class Problem:
         objective_fn(objective)
         get_scenario(scenario)
         # no robot given: the task file's, else the robot the named task is written for
-        robot = robot or file_robot or (TASKS[name].robot if name in TASKS else "ffr14")
+        robot = robot or file_robot or (TASKS[name].robot if name in TASKS else DEFAULT_ROBOT)
         load_robot(robot)
         self.spec = JobSpec(
             suite="api",

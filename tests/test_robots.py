@@ -290,3 +290,16 @@ def test_bench_robots_suite_cli(tmp_path: Path, capsys: pytest.CaptureFixture) -
     md = (tmp_path / "rep" / "README.md").read_text()
     for r in ("ffr14", "ffc10", "ffh210", "ir361", "kr6"):
         assert f"### robot `{r}` (robots)" in md
+
+
+def test_gain_tables_cover_every_axis_or_say_which_is_missing() -> None:
+    """A 7-axis arm on the 6-entry tables: with its servo_axis map it is tuned; without one,
+    the error names the axis and the table (no value silently reused)."""
+    import dataclasses
+
+    ffr7 = load_robot("ffr7")
+    bw, kp = axis_tuning(get_controller("siasun"), ffr7.drives)
+    assert len(bw) == len(kp) == 7
+    bare = dataclasses.replace(ffr7.drives, servo_axis=())
+    with pytest.raises(ConfigError, match=r"velocity_bandwidth_hz has 6 entries, axis 7"):
+        axis_tuning(get_controller("siasun"), bare)

@@ -170,7 +170,8 @@ def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
 
     Gear 100, rated motor torque = effort / (gear * peak factor), rotor inertia scaled with the
     rated torque as in servo-motor catalogues (~1.6e-4 kg m^2 per N m), 4 % Coulomb friction,
-    gearbox stiffness 1000 N m/rad per N m of peak torque (lightly damped).
+    gearbox stiffness 1000 N m/rad per N m of peak torque (lightly damped). An arm of more than
+    six axes tunes its extra axes as hand axes (``servo_axis``: the gain tables' last entry).
     """
     n = len(effort)
     gear = np.full(n, 100.0)
@@ -191,6 +192,7 @@ def generic_drives(effort: np.ndarray, velocity: np.ndarray) -> DriveTrain:
         coupling=tuple(tuple(float(x) for x in row) for row in np.eye(n)),
         stiffness=tuple(1000.0 * np.asarray(effort, float)),
         stiffness_damping=tuple(1e-3 * 1000.0 * np.asarray(effort, float)),
+        servo_axis=tuple(min(i, 5) for i in range(n)) if n > 6 else (),
     )
 
 

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffgym.config import ControllerConfig, DriveTrain
+from ffgym.errors import ConfigError
 from ffgym.nominal import NominalModel
 
 
@@ -55,20 +56,28 @@ def derive_gains(nominal: NominalModel, cfg: ControllerConfig) -> ServoGains:
 def axis_tuning(cfg: ControllerConfig, drives: DriveTrain) -> tuple[np.ndarray, np.ndarray]:
     """Per-axis velocity bandwidth (Hz) and position gain (1/s) of a robot on a controller.
 
-    The controller's gain tuples are written for a 6-axis arm (main axes, then hand axes).
-    Axis i of the robot uses entry ``drives.servo_axis[i]`` (default: entry i, the last entry
-    for axes beyond the tuple), times ``drives.bandwidth_scale[i]`` (default 1): the robot's
-    drive file says which of its axes are hand axes and how far its gear resonances let the
-    loops be tuned.
+    A controller's gain tuples have one entry per axis of the arms it is written for (the
+    shipped ones: six, main axes then hand axes). Axis i of the robot uses entry
+    ``drives.servo_axis[i]`` (default: entry i), times ``drives.bandwidth_scale[i]`` (default
+    1): the robot's drive file says which of its axes are hand axes and how far its gear
+    resonances let the loops be tuned. An axis whose entry the tables lack is a ConfigError
+    (never a silently reused value).
     """
     n = drives.n
     idx = np.asarray(drives.servo_axis if drives.servo_axis else range(n), int)
     scale = np.asarray(drives.bandwidth_scale if drives.bandwidth_scale else np.ones(n), float)
     bw = np.asarray(cfg.velocity_bandwidth_hz, float)
     kp = np.asarray(cfg.kp, float)
-    bw_i = bw[np.minimum(idx, len(bw) - 1)] * scale
-    kp_i = kp[np.minimum(idx, len(kp) - 1)] * scale
-    return bw_i, kp_i
+    for field, table in (("velocity_bandwidth_hz", bw), ("kp", kp)):
+        missing = [i + 1 for i, k in enumerate(idx) if k >= len(table)]
+        if missing:
+            raise ConfigError(
+                f"controller {cfg.name!r}: {field} has {len(table)} entries, axis "
+                f"{missing[0]} of this {n}-axis robot needs entry {idx[missing[0] - 1] + 1}; "
+                "give the controller a value per axis or map the axis with servo_axis in the "
+                "robot's drive file"
+            )
+    return bw[idx] * scale, kp[idx] * scale
 
 
 def ipo_interpolate(x: np.ndarray, every: int) -> np.ndarray:

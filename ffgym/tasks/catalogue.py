@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from ffgym.config import tool_rotation
+from ffgym.config import DEFAULT_ROBOT, tool_rotation
 from ffgym.errors import TaskError
 from ffgym.tasks.geometry import Path, chain, circle, line, polyline
 from ffgym.tasks.task import Task
@@ -128,7 +128,7 @@ _FIRST_EARLIER = (
         plane="horizontal",
         description="line 1400 mm at 1.5 m/s (ffgym 0.4)",
         source="paper 1, Sec. 5",
-        robot="ffr14",
+        robot=DEFAULT_ROBOT,
     ),
     Task(
         "circle-v2",
@@ -141,7 +141,7 @@ _FIRST_EARLIER = (
         plane="horizontal",
         description="circle r = 100 mm at 1.5 m/s (ffgym 0.4)",
         source="paper 1, Sec. 5",
-        robot="ffr14",
+        robot=DEFAULT_ROBOT,
     ),
 )
 
@@ -219,13 +219,13 @@ TASKS: dict[str, Task] = {
 
 #: the second and third papers' tasks on FFR14, the robot they ran on before each paper had its own
 #: (today's definitions; the second paper's earlier ones are the ``-vff`` tasks below)
-FFR14_VERSIONS: tuple[str, ...] = tuple(n for n, t in TASKS.items() if t.robot != "ffr14")
+FFR14_VERSIONS: tuple[str, ...] = tuple(n for n, t in TASKS.items() if t.robot != DEFAULT_ROBOT)
 TASKS.update(
     {
         f"{n}-ffr14": dataclasses.replace(
             TASKS[n],
             name=f"{n}-ffr14",
-            robot="ffr14",
+            robot=DEFAULT_ROBOT,
             description=f"{TASKS[n].description} (on FFR14)",
         )
         for n in FFR14_VERSIONS

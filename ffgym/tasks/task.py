@@ -14,7 +14,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ffgym.config import ControllerConfig, get_controller
+from ffgym.config import DEFAULT_ROBOT, ControllerConfig, get_controller
 from ffgym.errors import TaskError
 from ffgym.nominal import NominalModel
 from ffgym.record import Reference
@@ -64,7 +64,7 @@ class Task:
     measure: tuple[float, float] = (0.0, 1.0)
     description: str = ""
     source: str = ""
-    robot: str = "ffr14"
+    robot: str = DEFAULT_ROBOT
     rotation: tuple[tuple[float, ...], ...] | None = field(default=None, repr=False)
     orientation: Orientation | None = field(default=None, repr=False)
 

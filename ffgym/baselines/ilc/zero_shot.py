@@ -16,6 +16,7 @@ from typing import Any
 
 from ffgym.baselines.ilc.tuner import NormOptimalILC, controller_of, interface_of, same_reference
 from ffgym.baselines.ilc.zero_shot_model import MLP, MODEL_FILE, propose
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.envs.common import StalePlantWarning, plant_mismatch
 from ffgym.errors import ConfigError
 from ffgym.record import FeedforwardSignals
@@ -57,7 +58,7 @@ class ZeroShot(NormOptimalILC):
         why = plant_mismatch(
             meta.get("plant_version"),
             str(meta.get("scenario", "default")),
-            str(meta.get("robot", "ffr14")),
+            str(meta.get("robot", DEFAULT_ROBOT)),
             RETRAIN,
         )
         self.plant_note = None if why is None else f"{self.name}: {why}"

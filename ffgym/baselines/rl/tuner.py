@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 
 from ffgym.baselines.rl.common import MODEL_FILE, VECNORM_FILE, ActionMap, read_meta
-from ffgym.config import RobotSpec, load_robot
+from ffgym.config import DEFAULT_ROBOT, RobotSpec, load_robot
 from ffgym.envs.common import StalePlantWarning, descriptor
 from ffgym.envs.common import plant_mismatch as common_plant_mismatch
 from ffgym.envs.ilc import PathTuningILCEnv
@@ -71,7 +71,7 @@ def plant_mismatch(meta: dict[str, Any], view: TaskView) -> str | None:
     far as a tuner can know it (today's definition of the model's scenario on the job's
     robot), or None if it is the same."""
     env = meta["env"]
-    robot = _datasheet_robot(view, str(env.get("robot", "ffr14")))
+    robot = _datasheet_robot(view, str(env.get("robot", DEFAULT_ROBOT)))
     if robot is None:
         return f"robot {view.robot!r} cannot be loaded by name: its plant version is unknown"
     scenario = str(env.get("scenario", "default"))

@@ -26,6 +26,7 @@ import numpy as np
 from ffgym.baselines.ilc.twin_ilc import twin_refine
 from ffgym.baselines.ilc.zero_shot_model import MLP, MODEL_FILE, N_FEATURES, features
 from ffgym.cell import RobotCell
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.envs.common import plant_version
 from ffgym.errors import FFGymError
 from ffgym.parametrizations.sequence import ipo_knots
@@ -33,7 +34,7 @@ from ffgym.tasks import Task, circle, custom_task, line, polyline
 
 #: the plant family of the twin it learns on (the nominal model of this scenario's reference
 #: draw on this robot)
-SCENARIO, ROBOT = "default", "ffr14"
+SCENARIO, ROBOT = "default", DEFAULT_ROBOT
 
 PROFILES = {
     "siasun": {},

@@ -9,6 +9,7 @@ from collections.abc import Sequence
 from ffgym.benchmarks.experiments.iso9283.experiment import run_experiment
 from ffgym.benchmarks.experiments.iso9283.paths import RATED_SPEED
 from ffgym.benchmarks.experiments.iso9283.report import format_table, save_plot
+from ffgym.config import DEFAULT_ROBOT
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -37,7 +38,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     ap.add_argument(
         "--robot",
-        default="ffr14",
+        default=DEFAULT_ROBOT,
         help="a shipped robot name or a URDF path (the cube stays in the cell frame; each "
         "shipped robot is mounted so that it lies in its workspace)",
     )

@@ -24,6 +24,7 @@ from ffgym.benchmarks.experiments.iso9283.paths import (
     iso_paths,
     iso_task,
 )
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import FFGymError
 from ffgym.record import RunRecord
 
@@ -51,7 +52,7 @@ def run_cycles(
     cycles: int,
     progress: Any = None,
     workers: int = 1,
-    robot: str = "ffr14",
+    robot: str = DEFAULT_ROBOT,
 ) -> list[RunRecord]:
     """``cycles`` runs of test path ``p`` at ``speed`` (m/s) with the seeds seed + cycle."""
     from ffgym.cell import RobotCell
@@ -92,7 +93,7 @@ def run_experiment(
     paths: Sequence[str] = PATH_NAMES,
     progress: bool = False,
     keep: bool = False,
-    robot: str = "ffr14",
+    robot: str = DEFAULT_ROBOT,
 ) -> dict[str, Any]:
     """The ISO 9283 path test: every path x speed (fraction of :data:`RATED_SPEED`) for
     ``cycles`` cycles. Returns one JSON-able dict; with ``keep`` the first cycle's record of

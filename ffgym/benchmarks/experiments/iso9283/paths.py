@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import TaskError
 from ffgym.tasks import Path, Task, circle, custom_task, line, polyline
 
@@ -203,7 +204,7 @@ def check_reachable(
     cube: IsoCube = DEFAULT_CUBE,
     scenario: str = "default",
     speeds: Sequence[float] | None = None,
-    robot: str = "ffr14",
+    robot: str = DEFAULT_ROBOT,
 ) -> None:
     """Build the reference of every test path at every speed (m/s); raises a
     :class:`~ffgym.errors.TaskError` naming the cube, the path and the point otherwise."""

@@ -13,6 +13,7 @@ import numpy as np
 
 from ffgym.baselines.rl.common import ActionMap
 from ffgym.benchmarks.harness import GENERALIZATION_HELDOUT
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import ConfigError
 from ffgym.tasks import Task, circle, custom_task, get_task, line, polyline
 
@@ -232,7 +233,7 @@ class EnvConfig:
     interface: str = "velocity"
     objective: str = "rmse"
     scenario: str = "default"
-    robot: str = "ffr14"  # shipped robot name or URDF path (models without it: ffr14)
+    robot: str = DEFAULT_ROBOT  # shipped robot name or URDF path (models without it: ffr14)
     action_map: dict[str, Any] = field(default_factory=lambda: ActionMap().to_dict())
     # e.g. n_trials for the ILC env, reward_source="true" (v1 default: the measurements)
     env_kwargs: dict[str, Any] = field(default_factory=dict)
