@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ffgym.robots.ffr14.generate import DEG, Joint, Link, urdf_text
+from ffgym.robots.urdf import DEG, Joint, Link, urdf_text
 
 HERE = Path(__file__).resolve().parent
 

@@ -13,7 +13,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ffgym.robots.ffr14.generate import DEG, JOINTS, LINKS, TCP_OFFSET, Joint, Link, urdf_text
+from ffgym.robots.ffr14.generate import JOINTS, LINKS, TCP_OFFSET  # FFR14 with a 7th axis
+from ffgym.robots.urdf import DEG, Joint, Link, urdf_text
 
 HERE = Path(__file__).resolve().parent
 
