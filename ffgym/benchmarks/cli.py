@@ -297,7 +297,7 @@ def bench_main(argv: Sequence[str]) -> int:
         retry_failed=args.retry_failed,
         mix=args.mix,
         isolation=_isolation(args, jobs),
-        on_job=lambda r: ran.update({r["job"]["job_id"]: results.as_results([r])[0]}),
+        on_job=lambda r: ran.update({r.job_id: r}),
     )
     ids = {j.job_id for j in jobs}
     before = {j.job_id: j for j in finished if j.job_id in ids}
