@@ -60,6 +60,12 @@ def test_smoke_output(smoke: tuple[Path, subprocess.CompletedProcess]) -> None:
     assert "suite smoke: 8 jobs (8 run, 0 already finished), 0 failed" in p.stdout
     jobs = results.load_results([out])
     assert len(jobs) == 8 and all(j.ok for j in jobs)
+    import mujoco  # every job file names the engine and the stack it ran on
+
+    for j in jobs:
+        assert j.plant is not None and j.plant.engine == mujoco.__version__
+        assert j.stack is not None and j.stack["mujoco"] == mujoco.__version__
+        assert {"python", "platform", "numpy", "scipy", "pin", "numba"} <= set(j.stack)
     summary = pd.read_csv(out / "summary.csv")
     assert len(summary) == 16  # 8 jobs x (train + held-out circle)
     assert set(summary.condition) == {"train", "circle"}
