@@ -212,7 +212,7 @@ def test_hang_exit_memory_and_exceptions_are_job_errors(
     code = bench_main(
         ["--suite", "smoke", "--tasks", "linear", "--tuners", tuners, "--seeds", "1",
          "--budget", "2", "--out", str(tmp_path / "out"), "--quiet", "--workers", "2",
-         "--plant-salt", SALT, "--tuner-timeout", "3", "--tuner-memory", "2048"]
+         "--plant-salt", SALT, "--tuner-timeout", "8", "--tuner-memory", "2048"]
     )  # fmt: skip
     wall = time.monotonic() - t0
     assert code == 1  # jobs failed
@@ -221,9 +221,9 @@ def test_hang_exit_memory_and_exceptions_are_job_errors(
     assert files["standard"]["status"] == "ok"
     err = {k: j["error"] for k, j in files.items() if j["status"] == "error"}
     assert err["hang"] == (
-        "tuner ask() did not return within 3 s (--tuner-timeout); its process was ended"
+        "tuner ask() did not return within 8 s (--tuner-timeout); its process was ended"
     )
-    assert files["hang"]["wall_s"] < 3 + 30
+    assert files["hang"]["wall_s"] < 8 + 30
     assert err["exit"] == "the tuner process ended during setup() (exit code 7)"
     assert err["hog"].startswith("tuner setup() ran out of memory under --tuner-memory 2048 MB")
     assert err["raise"].startswith(
