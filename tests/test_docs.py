@@ -83,10 +83,17 @@ def test_every_mentioned_paper_is_cited_in_full(doc: Path) -> None:
 
 def test_readme_names_the_install_command_per_machine() -> None:
     text = (ROOT / "README.md").read_text()
-    assert "pip install torch --index-url https://download.pytorch.org/whl/cpu" in text
-    assert "pip install torch==2.13.0" in text
+    assert "pip install torch==2.13.0 --index-url https://download.pytorch.org/whl/cpu" in text
+    # the test set-up command, installed through the lock, is the one .ci/run runs (+ -q)
+    (test_cmd,) = [ln for ln in text.splitlines() if ln.endswith("&& pytest")]
+    install = test_cmd.removesuffix(" && pytest").replace("pip install ", "pip install -q ")
+    assert "-c requirements/lock.txt" in install
     ci = (ROOT / ".ci" / "run").read_text()
-    assert "pip install -q torch==2.13.0" in ci and 'pip install -q -e ".[test]"' in ci
+    assert install in ci.splitlines()
+    (main_cmd,) = [
+        ln for ln in text.splitlines() if "ffgym bench --suite smoke" in ln and "venv" in ln
+    ]
+    assert "pip install -c requirements/lock.txt -e ." in main_cmd
     pyproject = (ROOT / "pyproject.toml").read_text()
     assert re.findall(r'"torch[^"]*"', pyproject) == ['"torch>=2.8"']  # one torch requirement
 

@@ -21,13 +21,26 @@ def engine_table_block(repo: Repo) -> str:
         f"| MuJoCo {hi}, chained model | chained model, MuJoCo {lo} |",
         "|---|---|---|---|---|",
     ]
+    moves: dict[str, float] = {"engine": 0.0, "chained engine": 0.0, "model": 0.0}
     for r in d["rows"]:
         c0, c1 = r[f"current@{lo}"], r[f"current@{hi}"]
         n0, n1 = r[f"chained@{lo}"], r[f"chained@{hi}"]
+        for k, (a, b) in {
+            "engine": (c0, c1),
+            "chained engine": (n0, n1),
+            "model": (c0, n0),
+        }.items():
+            moves[k] = max(moves[k], abs(b - a) / abs(a))
         lines.append(
             f"| {r['number'].removeprefix('run ')} | {c0:.5g} | {_pct(c0, c1)} | {_pct(n0, n1)} "
             f"| {_pct(c0, n0)} |"
         )
+    lines += [
+        "",
+        f"Largest move: MuJoCo {lo} to {hi} {100 * moves['engine']:.2f} % (today's model), "
+        f"{100 * moves['chained engine']:.2f} % (chained model); today's to the chained model "
+        f"{100 * moves['model']:.2f} % (on MuJoCo {lo}).",
+    ]
     return "\n".join(lines)
 
 
