@@ -209,6 +209,10 @@ class Tuner(ABC):
     needs_trial_tasks: ClassVar[tuple[str, ...]] = ()  # trial tasks besides the training task
     serves_heldout_tasks: ClassVar[bool] = True  # feedforward(view) for tasks not trained on
     extra: ClassVar[str | None] = None  # optional dependency group (pip install ffgym[extra])
+    # a paper's method: which paper (a key of ffgym.papers.PAPERS; None: not a paper's method)
+    # and whether it is our variant of the method rather than the method as printed
+    paper: ClassVar[str | None] = None
+    our_variant: ClassVar[bool] = False
 
     def setup(self, ctx: TuningContext) -> None:
         """Called once before the first ``ask``."""

@@ -391,3 +391,38 @@ def test_a_urdf_home_is_away_from_singularities() -> None:
     assert nominal.min_singular_value(midpoints) < 0.01
     assert robot.tcp_frame == "tool0"
     assert np.allclose(np.asarray(robot.tool_rotation)[:, 2], [0, 0, -1], atol=1e-9)
+
+
+def test_the_registry_index_says_what_the_classes_declare() -> None:
+    """Each registered name is its class's ``name``; the paper-method index is the classes'
+    ``paper`` and ``our_variant``; every tuner class of the shipped packages is registered."""
+    import importlib
+    import inspect
+    import pkgutil
+
+    import ffgym.baselines
+    from ffgym.baselines.registry import PAPER_METHODS, TUNERS
+    from ffgym.errors import ConfigError
+    from ffgym.tuning import Tuner
+
+    classes = {}
+    for name in TUNERS:
+        try:
+            classes[name] = registry.tuner_class(name)
+        except ConfigError:  # a missing extra: its module cannot be imported here
+            continue
+    assert classes, "no registered tuner could be loaded"
+    for name, cls in classes.items():
+        assert cls.name == name, (name, cls)
+    declared = {n: (c.paper, c.our_variant) for n, c in classes.items() if c.paper}
+    assert declared == {n: v for n, v in PAPER_METHODS.items() if n in classes}
+    shipped = set()
+    for mod in pkgutil.walk_packages(ffgym.baselines.__path__, "ffgym.baselines."):
+        try:
+            m = importlib.import_module(mod.name)
+        except ImportError:  # a missing extra
+            continue
+        for _, c in inspect.getmembers(m, inspect.isclass):
+            if issubclass(c, Tuner) and c.__module__ == m.__name__ and c.name:
+                shipped.add(c.name)
+    assert shipped <= set(TUNERS), sorted(shipped - set(TUNERS))

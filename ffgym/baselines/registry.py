@@ -53,6 +53,24 @@ TUNERS: dict[str, str] = {
     "twin-ilc": "ffgym.baselines.ilc.twin_ilc:TwinILC",
     "flex-ilc": "ffgym.baselines.ilc.flex_ilc:FlexILC",
     "zero-shot": "ffgym.baselines.ilc.zero_shot:ZeroShot",
+    "ppo-ilc": "ffgym.baselines.rl.tuner:PPOILCTuner",
+    "sac-ilc": "ffgym.baselines.rl.tuner:SACILCTuner",
+    "td3-ilc": "ffgym.baselines.rl.tuner:TD3ILCTuner",
+}
+"""Name -> ``module:Class``: an index, so that naming a tuner imports only its own module. The
+class declares its name and its other metadata (``Tuner.name``, ``paper``, ``our_variant``,
+``interfaces``, ``extra``); a test checks that the index says what the classes declare."""
+
+#: the paper methods, name -> (paper, our variant?): an index of the classes' ``paper`` and
+#: ``our_variant`` (checked against them by the same test); the report and the page read it
+#: without importing the tuners
+PAPER_METHODS: dict[str, tuple[str, bool]] = {
+    "xgboost-ilc": ("first", False),
+    "xgboost-ilc-loop": ("first", True),
+    "lange-universal": ("second", False),
+    "lange-adapted": ("second", False),
+    "lange-commands": ("second", False),
+    "pre-compensation": ("third", False),
 }
 
 #: the entry-point group third-party packages register their tuners in

@@ -13,7 +13,7 @@ import numpy as np
 from ffgym.docfigures.common import Repo, improvements, is_train, not_train, value_range
 
 #: paper method(s) of each paper task in the headline table
-PAPER_METHODS: dict[str, tuple[str, ...]] = {
+HEADLINE_METHODS: dict[str, tuple[str, ...]] = {
     "linear": ("xgboost-ilc",),
     "circle": ("xgboost-ilc",),
     "circle-h40-0.6": ("pre-compensation",),
@@ -54,7 +54,7 @@ def leaderboard_block(repo: Repo) -> str:
 
     head = ["task"] + [f"{t}" for t in HEADLINE_TUNERS] + ["paper method"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-    for task, methods in PAPER_METHODS.items():
+    for task, methods in HEADLINE_METHODS.items():
         paper = ", ".join(f"{m} {cell(task, m)}" for m in methods)
         lines.append(
             f"| {task} | " + " | ".join(cell(task, t) for t in HEADLINE_TUNERS) + f" | {paper} |"
@@ -164,7 +164,7 @@ def harness_blackbox_block(repo: Repo) -> str:
     from ffgym.benchmarks.analysis.tables import objective_metric
 
     jobs = [j for j in res.load_results([repo.leaderboard / "paper"]) if j.ok]
-    tasks = list(PAPER_METHODS)
+    tasks = list(HEADLINE_METHODS)
 
     def matrix(tuner: str, on: Sequence[str]) -> np.ndarray:
         cols = []

@@ -65,6 +65,7 @@ class UniversalController:
 
 
 class _Lange(Tuner):
+    paper = "second"
     parametrization = "fir"
     # every trial carries raw signals and feedforward() builds its own fir (it needs the
     # controller's interpolation cycle), so the harness need not build a parametrisation

@@ -67,6 +67,7 @@ class PreCompensation(Tuner):
     :class:`PreCompConfig` fields, e.g. ``PreCompensation(n_tune=5)``."""
 
     name = "pre-compensation"
+    paper = "third"
     interfaces = ("velocity", "torque+velocity")  # it acts through the velocity feedforward
     parametrization = "precomp"
     # trials carry signals (the identified controller model is not a parameter the harness can

@@ -82,6 +82,7 @@ class XGBoostILC(Tuner):
     """
 
     name = "xgboost-ilc"
+    paper = "first"
     interfaces = ("torque+velocity",)
     extra = "ml"
     parametrization = "vff-poly"
@@ -331,6 +332,7 @@ class XGBoostILCLoop(XGBoostILC):
     it."""
 
     name = "xgboost-ilc-loop"
+    our_variant = True
     description = (
         "xgboost-ilc with a loop-filtered ILC regressor instead of "
         "the paper's Eq. 17 (beyond the first paper)"

@@ -6,19 +6,9 @@ from __future__ import annotations
 from collections.abc import Iterable
 from dataclasses import dataclass
 
+from ffgym.baselines.registry import PAPER_METHODS
 from ffgym.benchmarks.analysis.tables import tuner_key
 from ffgym.papers import PAPERS
-
-#: the paper of each paper method (keys of :data:`ffgym.papers.PAPERS`) and whether the tuner
-#: is our variant of it rather than the paper's method as printed
-PAPER_METHODS: dict[str, tuple[str, bool]] = {
-    "xgboost-ilc": ("first", False),
-    "xgboost-ilc-loop": ("first", True),
-    "lange-universal": ("second", False),
-    "lange-adapted": ("second", False),
-    "lange-commands": ("second", False),
-    "pre-compensation": ("third", False),
-}
 
 
 def paper_label(tuner: str) -> str | None:

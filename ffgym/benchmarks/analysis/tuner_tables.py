@@ -10,16 +10,12 @@ from typing import Any, cast
 
 import numpy as np
 
+from ffgym.baselines.registry import PAPER_METHODS as REGISTERED_PAPER_METHODS
 from ffgym.benchmarks.analysis.jobresult import Evaluation, JobResult, as_results
 from ffgym.benchmarks.analysis.tables import objective_metric
 
-PAPER_METHODS = (
-    "xgboost-ilc",
-    "pre-compensation",
-    "lange-universal",
-    "lange-adapted",
-    "lange-commands",
-)
+#: the paper methods as printed (our variants are not the papers' methods)
+PAPER_METHODS = tuple(n for n, (_, variant) in REGISTERED_PAPER_METHODS.items() if not variant)
 
 
 _Jobs = Iterable[JobResult]
