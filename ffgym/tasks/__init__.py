@@ -1,7 +1,7 @@
 """Tasks: Cartesian paths, their speed profiles, the joint references they give, the named paper
 tasks and task files.
 
-- :mod:`~ffgym.tasks.geometry`: line, arc and spline segments, :class:`Path`, the TCP
+- :mod:`~ffgym.tasks.geometry`: line, arc and spline segments, :class:`CartesianPath`, the TCP
   :class:`Orientation` along a path, sampled paths from CSV files;
 - :mod:`~ffgym.tasks.profile`: the jerk-limited speed profile (:func:`plan_motion`);
 - :mod:`~ffgym.tasks.task`: :class:`Task` and its joint reference (IK on the nominal model);
@@ -15,9 +15,9 @@ Suite files (training entries, tuners, objectives) are read one layer up, by the
 from ffgym.tasks.catalogue import PERIODIC_MEASURE, PERIODS, TASKS, get_task
 from ffgym.tasks.geometry import (
     Arc,
+    CartesianPath,
     Line,
     Orientation,
-    Path,
     Segment,
     Spline,
     Vec,
@@ -42,7 +42,7 @@ __all__ = [
     "Line",
     "Motion",
     "Orientation",
-    "Path",
+    "CartesianPath",
     "PathKind",
     "Plane",
     "Segment",

@@ -17,17 +17,17 @@ import numpy as np
 
 from ffgym.config import DEFAULT_ROBOT, tool_rotation
 from ffgym.errors import TaskError
-from ffgym.tasks.geometry import Path, chain, circle, line, polyline
+from ffgym.tasks.geometry import CartesianPath, chain, circle, line, polyline
 from ffgym.tasks.task import Task
 
 
-def _lange_path1() -> Path:
+def _lange_path1() -> CartesianPath:
     edges = polyline([(0.85, -0.35, 0.5), (0.85, 0.0, 0.5), (1.05, 0.0, 0.5)], blend=0.01)
     loop = circle((1.05, 0.12, 0.5), 0.12, (0, 0, 1), start=(0, -1, 0))
     return chain(edges, loop, line((1.05, 0.0, 0.5), (1.25, 0.0, 0.5)))
 
 
-def _lange_path2() -> Path:
+def _lange_path2() -> CartesianPath:
     p = (1.0, 0.0, 0.6)
     horizontal = circle((0.85, 0.0, 0.6), 0.15, (0, 0, 1), start=(1, 0, 0))
     vertical = circle((1.0, 0.0, 0.75), 0.15, (1, 0, 0), start=(0, 0, -1))
@@ -77,7 +77,7 @@ FIRST_CIRCLE_RADIUS = 0.1
 LANGE_TIME_SCALE = 0.37
 
 
-def _periodic(one: Path) -> Path:
+def _periodic(one: CartesianPath) -> CartesianPath:
     return chain(*([one] * PERIODS))
 
 

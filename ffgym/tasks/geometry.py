@@ -1,7 +1,7 @@
 """Cartesian path geometry: line, arc and spline segments, their chains, the TCP orientation
 along a path and sampled TCP paths read from CSV files.
 
-A :class:`Path` is a chain of line, arc and spline segments. A spline passes through waypoints
+A :class:`CartesianPath` is a chain of line, arc and spline segments. A spline passes through waypoints
 (a C2 cubic, as robot languages' spline motions) or through the samples of a TCP path read
 from a CSV file (:func:`read_path_csv`); it is parametrised by arc length, so the speed profile
 (:mod:`ffgym.tasks.profile`) applies to it as to a line. The TCP orientation is constant (the
@@ -20,7 +20,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property
-from pathlib import Path as FilePath
+from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
@@ -134,7 +134,7 @@ Segment = Line | Arc | Spline
 
 
 @dataclass(frozen=True)
-class Path:
+class CartesianPath:
     segments: tuple[Segment, ...]
 
     @property
@@ -167,11 +167,13 @@ class Path:
         return out
 
 
-def line(p0: Vec, p1: Vec) -> Path:
-    return Path((Line(_vec3(p0), _vec3(p1)),))
+def line(p0: Vec, p1: Vec) -> CartesianPath:
+    return CartesianPath((Line(_vec3(p0), _vec3(p1)),))
 
 
-def circle(center: Vec, radius: float, normal: Vec = (0, 0, 1), start: Vec | None = None) -> Path:
+def circle(
+    center: Vec, radius: float, normal: Vec = (0, 0, 1), start: Vec | None = None
+) -> CartesianPath:
     """Full circle around ``normal``; starts at center + r*start (default: +x, or -z if vertical)."""
     n = _unit(np.asarray(normal, float))
     if start is None:
@@ -179,10 +181,10 @@ def circle(center: Vec, radius: float, normal: Vec = (0, 0, 1), start: Vec | Non
     u = np.asarray(start, float)
     u = _unit(u - (u @ n) * n)
     v = np.cross(n, u)
-    return Path((Arc(_vec3(center), float(radius), tuple(u), tuple(v), 2 * math.pi),))
+    return CartesianPath((Arc(_vec3(center), float(radius), tuple(u), tuple(v), 2 * math.pi),))
 
 
-def polyline(points: list[Vec], blend: float = 0.0) -> Path:
+def polyline(points: list[Vec], blend: float = 0.0) -> CartesianPath:
     """Straight segments through waypoints with circular blends of radius ``blend`` (m) at the
     corners; ``blend=0`` gives sharp edges where the robot stops."""
     p = [np.asarray(x, float) for x in points]
@@ -211,18 +213,18 @@ def polyline(points: list[Vec], blend: float = 0.0) -> Path:
         segs.append(Arc(tuple(center), r, tuple(-nrm), tuple(a), theta))
         cur = t2
     segs.append(Line(tuple(cur), tuple(p[-1])))
-    return Path(tuple(s for s in segs if s.length > 1e-12))
+    return CartesianPath(tuple(s for s in segs if s.length > 1e-12))
 
 
-def spline(points: list[Vec]) -> Path:
+def spline(points: list[Vec]) -> CartesianPath:
     """A C2 cubic spline through ``points`` (m), as robot languages' spline motions."""
     if any(len(p) != 3 for p in points):
         raise TaskError("spline waypoints need three coordinates (x, y, z in m)")
-    return Path((Spline(tuple((float(p[0]), float(p[1]), float(p[2])) for p in points)),))
+    return CartesianPath((Spline(tuple((float(p[0]), float(p[1]), float(p[2])) for p in points)),))
 
 
-def chain(*paths: Path) -> Path:
-    return Path(tuple(s for p in paths for s in p.segments))
+def chain(*paths: CartesianPath) -> CartesianPath:
+    return CartesianPath(tuple(s for p in paths for s in p.segments))
 
 
 # --------------------------------------------------------------------------- orientation
@@ -276,12 +278,12 @@ class Orientation:
         return rel.as_matrix() @ np.asarray(base, float), rate
 
 
-def read_path_csv(file: str | FilePath) -> tuple[list[Vec], Orientation | None]:
+def read_path_csv(file: str | Path) -> tuple[list[Vec], Orientation | None]:
     """Sampled TCP path from a CSV file: a header naming the columns ``x,y,z`` (m) and
     optionally ``roll,pitch,yaw`` (deg, as :class:`Orientation` keyframes), then one sample
     per row; lines starting with ``#`` are comments. Repeated samples (the robot at rest) are
     dropped. Errors name the file, line and column."""
-    f = FilePath(file)
+    f = Path(file)
     try:
         text = f.read_text(encoding="utf-8-sig")
     except OSError as e:

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ffgym.errors import TaskError
-from ffgym.tasks.geometry import Path
+from ffgym.tasks.geometry import CartesianPath
 
 
 @dataclass(frozen=True)
@@ -50,7 +50,7 @@ def _plan_piece(
 
 
 def plan_motion(
-    path: Path, speed: float, accel: float, jerk: float, lateral_accel: float, dt: float
+    path: CartesianPath, speed: float, accel: float, jerk: float, lateral_accel: float, dt: float
 ) -> Motion:
     """Jerk-limited speed profile along ``path`` sampled every ``dt`` seconds."""
     if not (speed > 0 and accel > 0 and jerk > 0 and lateral_accel > 0):

@@ -18,7 +18,7 @@ from ffgym.config import DEFAULT_ROBOT, ControllerConfig, get_controller
 from ffgym.errors import TaskError
 from ffgym.nominal import NominalModel
 from ffgym.record import Reference
-from ffgym.tasks.geometry import Orientation, Path
+from ffgym.tasks.geometry import CartesianPath, Orientation
 from ffgym.tasks.profile import Motion, plan_motion
 
 
@@ -48,7 +48,7 @@ class Task:
     """
 
     name: str
-    path: Path
+    path: CartesianPath
     speed: float
     accel: float = 10.0
     jerk: float = 100.0
@@ -199,6 +199,6 @@ def _build_reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
     )
 
 
-def custom_task(path: Path, speed: float, name: str = "custom", **kw: object) -> Task:
+def custom_task(path: CartesianPath, speed: float, name: str = "custom", **kw: object) -> Task:
     """A user path on the default controller; ``kw`` sets any :class:`Task` field."""
     return Task(name=name, path=path, speed=speed, **kw)  # type: ignore[arg-type]

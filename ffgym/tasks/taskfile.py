@@ -14,7 +14,7 @@ is needed.
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path as FilePath
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -22,8 +22,8 @@ import numpy as np
 from ffgym.config import get_controller
 from ffgym.errors import ConfigError, FFGymError
 from ffgym.tasks.geometry import (
+    CartesianPath,
     Orientation,
-    Path,
     chain,
     circle,
     line,
@@ -68,19 +68,19 @@ _TASK_KEYS = {
 }
 
 
-def _csv_file(d: dict[str, Any], where: Where, base: FilePath) -> FilePath:
-    f = FilePath(string(d["file"], where / "file"))
+def _csv_file(d: dict[str, Any], where: Where, base: Path) -> Path:
+    f = Path(string(d["file"], where / "file"))
     return f if f.is_absolute() else base / f
 
 
-def _sha256(f: FilePath, where: Where) -> str:
+def _sha256(f: Path, where: Where) -> str:
     try:
         return hashlib.sha256(f.read_bytes()).hexdigest()
     except OSError as e:
         raise where.error(f"cannot read path file {f}: {e.strerror or e}") from None
 
 
-def _segment(d: Any, where: Where, base: FilePath) -> tuple[Path, str, Orientation | None]:
+def _segment(d: Any, where: Where, base: Path) -> tuple[CartesianPath, str, Orientation | None]:
     if not isinstance(d, dict):
         raise where.error("must be a table with a 'kind'")
     kind = choice(d.get("kind"), where / "kind", PATH_KINDS)
@@ -127,18 +127,18 @@ def _orientation(v: Any, where: Where) -> Orientation:
         raise where.error(str(e)) from None
 
 
-def _size(path: Path) -> float:
+def _size(path: CartesianPath) -> float:
     pts, _, _ = path.sample(np.linspace(0.0, path.length, 400))
     return float(np.max(np.ptp(pts, axis=0)))
 
 
-def build_task(name: str, d: dict[str, Any], file: str | FilePath = "<task>") -> Task:
+def build_task(name: str, d: dict[str, Any], file: str | Path = "<task>") -> Task:
     """A :class:`Task` from a task table (of a task or suite file, or a job's definition);
     relative CSV file names are relative to ``file``'s folder."""
-    return _build(name, d, Where(file, f"tasks.{name}"), FilePath(file).parent)
+    return _build(name, d, Where(file, f"tasks.{name}"), Path(file).parent)
 
 
-def _build(name: str, d: Any, where: Where, base: FilePath) -> Task:
+def _build(name: str, d: Any, where: Where, base: Path) -> Task:
     check_keys(d, where, _TASK_KEYS, {"path", "speed"})
     name = string(d.get("name", name), where / "name")
     raw = d["path"]
@@ -201,7 +201,7 @@ def _build(name: str, d: Any, where: Where, base: FilePath) -> Task:
         raise where.error(str(e)) from None
 
 
-def task_definition(name: str, d: Any, where: Where, base: FilePath) -> dict[str, Any]:
+def task_definition(name: str, d: Any, where: Where, base: Path) -> dict[str, Any]:
     """Validate a task table and return it as plain data with CSV files absolute and pinned."""
     task = _build(name, d, where, base)
     out = dict(d)
@@ -216,9 +216,9 @@ def task_definition(name: str, d: Any, where: Where, base: FilePath) -> dict[str
     return out
 
 
-def load_task_file(file: str | FilePath) -> tuple[Task, str | None]:
+def load_task_file(file: str | Path) -> tuple[Task, str | None]:
     """``ffgym run --task-file F``: the task and its robot (None: the default robot)."""
-    f = FilePath(file)
+    f = Path(file)
     data = read_toml(f)
     where = Where(f)
     check_keys(data, where, {"task"}, {"task"})

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from pathlib import Path as FilePath
+from pathlib import Path
 from typing import Any
 
 from ffgym.errors import ConfigError
@@ -17,7 +17,7 @@ from ffgym.errors import ConfigError
 class Where:
     """The file and the dotted key an error is about."""
 
-    def __init__(self, file: str | FilePath, key: str = "") -> None:
+    def __init__(self, file: str | Path, key: str = "") -> None:
         self.file, self.key = str(file), key
 
     def __truediv__(self, part: str | int) -> Where:
@@ -28,8 +28,8 @@ class Where:
         return ConfigError(f"{self.file}: {self.key}: {msg}" if self.key else f"{self.file}: {msg}")
 
 
-def read_toml(file: str | FilePath) -> dict[str, Any]:
-    f = FilePath(file)
+def read_toml(file: str | Path) -> dict[str, Any]:
+    f = Path(file)
     try:
         with f.open("rb") as fh:
             return tomllib.load(fh)
@@ -101,9 +101,9 @@ def choice(v: Any, where: Where, known: tuple[str, ...] | list[str]) -> str:
     return str(v)
 
 
-def robot_ref(v: Any, where: Where, base: FilePath) -> str:
+def robot_ref(v: Any, where: Where, base: Path) -> str:
     """A shipped robot name, or a URDF file (relative to the suite or task file)."""
     r = string(v, where)
-    if r.lower().endswith(".urdf") and not FilePath(r).is_absolute():
+    if r.lower().endswith(".urdf") and not Path(r).is_absolute():
         r = str((base / r).resolve())
     return r

@@ -11,7 +11,7 @@ import numpy as np
 
 from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import TaskError
-from ffgym.tasks import Path, Task, circle, custom_task, line, polyline
+from ffgym.tasks import CartesianPath, Task, circle, custom_task, line, polyline
 
 MM = 1e3
 RATED_SPEED = 1.5  # m/s: the first paper's path speed; every test path is within the joint
@@ -114,7 +114,7 @@ class IsoPath:
     and circles) and a one-line description."""
 
     name: str
-    path: Path
+    path: CartesianPath
     corners: tuple[Corner, ...] = ()
     description: str = ""
 
