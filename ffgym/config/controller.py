@@ -129,7 +129,7 @@ CONTROLLERS: dict[str, ControllerConfig] = {
     # position loop around the velocity loop with no velocity feedforward, as the paper
     # describes its servo (docs/lange.md, "The servo the paper describes")
     "krc1": _KRC1,
-    # the KRC1 as shipped before (ffgym 0.3): the command's full speed fed forward to the
+    # the KRC1 as shipped before (CHANGELOG.md): the command's full speed fed forward to the
     # velocity loop; the earlier second-paper tasks (``lange-path*-vff``) run on it
     "krc1-vff": dataclasses.replace(_KRC1, name="krc1-vff", position_vff_gain=1.0),
     # third paper: KUKA IR 361 + COMRADE, velocity feedforward, 150 Hz position loop

@@ -137,7 +137,7 @@ def precomp_tables_block(repo: Repo) -> str:
 
 #: the path-profile study of docs/xgboost_ilc.md (``ffgym reproduce xgboost-ilc --earlier-paths
 #: --json --accel A --jerk J``; the profile is read from each file): the files of docs/results,
-#: ``xgboost-ilc-earlier`` = the paths as ffgym 0.4 defined them
+#: ``xgboost-ilc-earlier`` = the paths in their earlier definition (CHANGELOG.md)
 XGBOOST_PROFILE: tuple[str, ...] = (
     "xgboost-ilc-profile-7.5",
     "xgboost-ilc-profile-10",
@@ -150,9 +150,9 @@ XGBOOST_PROFILE: tuple[str, ...] = (
 
 
 def xgboost_profile_block(repo: Repo) -> str:
-    """Per path profile of the first paper's two tasks as ffgym 0.4 defined them: the line's
-    Table 4 from the encoders (before / after), the circle's speed, and the band rows of both
-    tasks (gains, starting points in band)."""
+    """Per path profile of the first paper's two tasks in their earlier definition (CHANGELOG.md):
+    the line's Table 4 from the encoders (before / after), the circle's speed, and the band rows of
+    both tasks (gains, starting points in band)."""
     return _profile_table(
         repo, XGBOOST_PROFILE, "xgboost-ilc-earlier", "ffgym 0.4's paths", "circle-v2"
     )

@@ -10,10 +10,10 @@ id                          class                                defaults
 ==========================  ===================================  =====================================
 
 v1, v2 and v3 reward the measured objective (``reward_source="true"`` on request); v3 runs the
-first paper's paths as calibrated in ffgym 0.5, v2 as ffgym 0.4 defined them (``linear-v2``,
-``circle-v2``: their Table-4 path profile), v1 and v0 on the earlier profile (``linear-a10``,
-``circle-a10``); every earlier id is still registered and behaves as released (v0: reward of
-the true motion): see the classes' version history.
+first paper's paths as calibrated to the paper's starting points, v2 in their earlier definition
+(CHANGELOG.md) (``linear-v2``, ``circle-v2``: their Table-4 path profile), v1 and v0 on the earlier
+profile (``linear-a10``, ``circle-a10``); every earlier id is still registered and behaves as
+released (v0: reward of the true motion): see the classes' version history.
 """
 
 from __future__ import annotations

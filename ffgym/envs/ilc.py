@@ -60,7 +60,7 @@ class PathTuningILCEnv(PathTuningEnv):
     ``info``, as :class:`~ffgym.envs.path_tuning.PathTuningEnv` v1; the observation is
     unchanged (it was measured already). v2: v1 with the default task on its Table-4 path
     profile (``linear-v2``; v0/v1: ``linear-a10``), as PathTuningEnv v2. v3: the default task
-    ``linear`` as calibrated in ffgym 0.5, as PathTuningEnv v3.
+    ``linear`` as calibrated to the paper's starting points, as PathTuningEnv v3.
     """
 
     def __init__(

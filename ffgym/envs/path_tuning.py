@@ -138,9 +138,9 @@ class PathTuningEnv(gym.Env):
     by both versions). v2: v1 on the first paper's paths with the path profile of its Table 4
     (12.5 m/s^2, 125 m/s^3); the v0 and v1 ids keep the earlier profile (``linear-a10``,
     ``circle-a10``: 10 m/s^2, 100 m/s^3), so their results stay what they were. v3: v2 on
-    those paths as calibrated in ffgym 0.5 (``linear``: the tool orientation; both: 16 m/s^2,
-    160 m/s^3; ``circle``: its speed and place); the v2 ids keep the ffgym 0.4 definitions
-    (``linear-v2``, ``circle-v2``). Each id passes its own number as ``version``; the
+    those paths as calibrated to the paper's starting points (``linear``: the tool orientation;
+    both: 16 m/s^2, 160 m/s^3; ``circle``: its speed and place); the v2 ids keep the earlier
+    definitions (``linear-v2``, ``circle-v2``). Each id passes its own number as ``version``; the
     reward and ``info`` are v0's for 0 and v1's for 1-3 (the versions differ in their paths).
     """
 

@@ -6,10 +6,10 @@ _PATH = "ffgym.envs.path_tuning:PathTuningEnv"
 _ILC = "ffgym.envs.ilc:PathTuningILCEnv"
 
 #: env id -> (entry point, default kwargs). Variants are keyword arguments, not copied classes.
-#: ``version`` is the id's own number (the class docstrings' version history): the
-#: ``-v0`` ids keep the reward of the true motion and their flat ``info``; ``-v2`` is ``-v1``
-#: on the first paper's paths with their Table-4 path profile; ``-v3`` is ``-v2`` on those
-#: paths as calibrated in ffgym 0.5 (the line's tool orientation, the circle's speed and place).
+#: ``version`` is the id's own number (the class docstrings' version history): the ``-v0`` ids keep
+#: the reward of the true motion and their flat ``info``; ``-v2`` is ``-v1`` on the first paper's
+#: paths with their Table-4 path profile; ``-v3`` is ``-v2`` on those paths as calibrated to the
+#: paper's starting points (the line's tool orientation, the circle's speed and place).
 ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     # v0/v1 keep the first paper's paths on their earlier profile (``linear-a10``, ``circle-a10``)
     "ffgym/LinearPath-v0": (
@@ -32,7 +32,7 @@ ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     ),
     "ffgym/PathTuning-v1": (_PATH, {"task": "linear-a10", "version": 1}),
     "ffgym/PathTuningILC-v1": (_ILC, {"task": "linear-a10", "version": 1}),
-    # v2: the v1 envs on the first paper's paths with their Table-4 profile, as ffgym 0.4
+    # v2: the v1 envs on the first paper's paths with their Table-4 profile
     # defined them (``linear-v2``, ``circle-v2``)
     "ffgym/LinearPath-v2": (
         _PATH,
@@ -44,7 +44,8 @@ ENV_SPECS: dict[str, tuple[str, dict[str, object]]] = {
     ),
     "ffgym/PathTuning-v2": (_PATH, {"task": "linear-v2", "version": 2}),
     "ffgym/PathTuningILC-v2": (_ILC, {"task": "linear-v2", "version": 2}),
-    # v3: the v2 envs on the first paper's paths as calibrated in ffgym 0.5 (``linear``, ``circle``)
+    # v3: the v2 envs on the first paper's paths as calibrated to the paper's starting points
+    # (``linear``, ``circle``)
     "ffgym/LinearPath-v3": (_PATH, {"task": "linear", "parametrization": "vff-poly", "version": 3}),
     "ffgym/CircularPath-v3": (
         _PATH,

@@ -5,7 +5,7 @@ Each paper's tasks are written for its paper's robot (``Task.robot``): the first
 for ``kr6`` (its KUKA KR 6/1), the third paper's ``circle-*`` for ``ir361`` (its KUKA IR 361).
 The FFR14 versions of the second and third papers' tasks (the only robot they ran on before
 the robot became part of a task) stay available as ``NAME-ffr14``; the second paper's paths
-as they were before ffgym 0.4 (full speed, ``krc1-vff``) as ``lange-path*-vff``.
+in their earlier definition (CHANGELOG.md) (full speed, ``krc1-vff``) as ``lange-path*-vff``.
 """
 
 from __future__ import annotations
@@ -42,9 +42,10 @@ PERIODS = 3
 PERIODIC_MEASURE = (1.0 / PERIODS, 1.0 - 1.0 / PERIODS)
 
 
-#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs; the tasks ``linear-v2`` and
-#: ``circle-v2``): the path profile set from its Table 4 at the robot's tool orientation, the
-#: circle at (0.9, 0, 0.7) at the programmed 1.5 m/s (lateral acceleration 25 m/s^2)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (the ``-v2`` envs; the tasks
+#: ``linear-v2`` and ``circle-v2``): the path profile set from its Table 4 at the robot's tool
+#: orientation, the circle at (0.9, 0, 0.7) at the programmed 1.5 m/s (lateral acceleration 25
+#: m/s^2)
 EARLIER_FIRST_ACCEL, EARLIER_FIRST_JERK = 12.5, 125.0
 
 #: the first paper's unknowns, calibrated to its numbers (docs/xgboost_ilc.md, "Calibrated in
@@ -81,7 +82,7 @@ def _periodic(one: CartesianPath) -> CartesianPath:
     return chain(*([one] * PERIODS))
 
 
-#: the second paper's paths as they were before ffgym 0.4 (the ``-vff`` tasks below)
+#: the second paper's paths in their earlier definition (CHANGELOG.md) (the ``-vff`` tasks below)
 _LANGE_EARLIER = (
     Task(
         "lange-path1",
@@ -115,7 +116,7 @@ _LANGE_EARLIER = (
     ),
 )
 
-#: the first paper's paths as ffgym 0.4 ran them (what the ``-v2`` envs keep)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (what the ``-v2`` envs keep)
 _FIRST_EARLIER = (
     Task(
         "linear-v2",
@@ -232,9 +233,9 @@ TASKS.update(
     }
 )
 
-#: the first paper's paths on the profile they had before it was set from the paper's Table 4
-#: (the task defaults), otherwise as ffgym 0.4 ran them: what results written before ran, and
-#: what the -v0/-v1 env ids keep
+#: the first paper's paths on the profile they had before it was set from the paper's Table 4 (the
+#: task defaults), otherwise in their earlier definition (CHANGELOG.md): what results written before
+#: ran, and what the -v0/-v1 env ids keep
 EARLIER_PROFILE: tuple[str, ...] = ("linear", "circle")
 TASKS.update(
     {
@@ -251,12 +252,12 @@ TASKS.update(
         for n in EARLIER_PROFILE
     }
 )
-#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (the ``-v2`` envs)
 EARLIER_FIRST: tuple[str, ...] = tuple(t.name for t in _FIRST_EARLIER)
 
 
-#: the second paper's paths as they were before ffgym 0.4: the profile above at full scale on
-#: the KRC1 with full velocity feedforward (``krc1-vff``); what results written before ran
+#: the second paper's paths in their earlier definition (CHANGELOG.md): the profile above at full
+#: scale on the KRC1 with full velocity feedforward (``krc1-vff``); what results written before ran
 EARLIER_LANGE: tuple[str, ...] = tuple(t.name for t in _LANGE_EARLIER)
 TASKS.update(
     {

@@ -4,15 +4,15 @@
         [--earlier-paths]
 
 The paper gives neither path's tool orientation; the circle uses the robot's (``ffr14``:
-pointing down, tilted 25 deg about world x), the line since ffgym 0.5 the one this sweep
-picks (``FIRST_LINE_TOOL``; ``--earlier-paths``: the paths as ffgym 0.4 defined them, both on
-the robot's). For each path (``linear``, ``circle``) and each
-orientation of a grid (tilt about world x and pitch about world y from pointing down,
-:func:`ffgym.config.tool_rotation`, every ``--step`` deg within +-``--limit``, plus the
-shipped one), one run of the nominal model feedforward on ``ffgym reproduce xgboost-ilc``'s
-plant (scenario ``default``, the reference draw, its evaluation noise seed) gives the joint
-RMSE at the encoders; divided by Table 3's pre-optimization RMSE it is the band table's
-starting point (window 0.5-2, :func:`ffgym.benchmarks.experiments.bands.level_band`).
+pointing down, tilted 25 deg about world x), the line the one this sweep
+picks (``FIRST_LINE_TOOL``; ``--earlier-paths``: the paths in their earlier definition
+(CHANGELOG.md), both on the robot's). For each path (``linear``, ``circle``) and each orientation of
+a grid (tilt about world x and pitch about world y from pointing down,
+:func:`ffgym.config.tool_rotation`, every ``--step`` deg within +-``--limit``, plus the shipped
+one), one run of the nominal model feedforward on ``ffgym reproduce xgboost-ilc``'s plant (scenario
+``default``, the reference draw, its evaluation noise seed) gives the joint RMSE at the encoders;
+divided by Table 3's pre-optimization RMSE it is the band table's starting point (window 0.5-2,
+:func:`ffgym.benchmarks.experiments.bands.level_band`).
 
 Printed per path: per joint the smallest and largest ratio over the grid and the shipped one,
 and the orientation that brings most joints into the window (ties: the smallest sum of

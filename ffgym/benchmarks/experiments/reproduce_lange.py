@@ -168,7 +168,7 @@ def reproduce(
     of the :data:`ROWS` rows (progress); ``servo``: controller fields set on both paths'
     controller (``--servo``, a sensitivity study; None: the paths' controller as shipped);
     ``speed_scale``: both paths' motion that much faster in time (:meth:`Task.time_scaled`);
-    ``earlier``: the paths' definitions before ffgym 0.4 (``lange-path*-vff``: full speed, the
+    ``earlier``: the paths' earlier definitions (CHANGELOG.md) (``lange-path*-vff``: full speed, the
     KRC1 with velocity feedforward), which the sensitivity studies of docs/lange.md ran on."""
     cfg = learning or LangeConfig()
     h = _Campaign(

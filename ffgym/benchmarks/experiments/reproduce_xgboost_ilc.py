@@ -52,8 +52,8 @@ TASKS = ("linear", "circle")
 
 
 def first_task(path: str, earlier: bool = False) -> Task:
-    """The first paper's ``path`` (``linear`` or ``circle``), as ffgym 0.4 defined it if
-    ``earlier`` (``linear-v2``, ``circle-v2``)."""
+    """The first paper's ``path`` (``linear`` or ``circle``), in its earlier definition
+    (CHANGELOG.md) if ``earlier`` (``linear-v2``, ``circle-v2``)."""
     return get_task(f"{path}-v2" if earlier else path)
 
 
@@ -126,7 +126,7 @@ def reproduce(
     paths (``--accel``/``--jerk``/``--lateral-accel``, a sensitivity study; None: the tasks as
     defined); ``tool``: per path, the tool orientation (tilt about world x, pitch about world
     y, degrees, :func:`~ffgym.config.tool_rotation`; ``--tool``, a sensitivity study; a path
-    not named keeps its task's); ``earlier``: the paths as ffgym 0.4 defined them
+    not named keeps its task's); ``earlier``: the paths in their earlier definition (CHANGELOG.md)
     (``linear-v2``, ``circle-v2``; ``--earlier-paths``), what the studies before ran on."""
     robot = robot or get_task(TASKS[0]).robot
     prof = dict(profile or {})
