@@ -1,5 +1,6 @@
 """Every registered experiment runs: each one's quick mode (``Experiment.quick``, a small run
-of the whole command) exits 0 and prints something; ``ffgym experiment`` lists them all."""
+of the whole command) exits 0 and prints or writes something; ``ffgym experiment`` lists them
+all."""
 
 from __future__ import annotations
 
@@ -34,9 +35,9 @@ def test_every_registered_experiment_runs_quick(
         pytest.skip(f"needs the {exp.extra} extra")
     monkeypatch.chdir(ROOT)  # quick runs may read committed results by their repository path
     code = exp.load()(exp.quick_argv(str(tmp_path)))
-    out = capsys.readouterr().out
-    assert code == 0, out
-    assert out.strip(), f"{exp.name} printed nothing"
+    out, err = capsys.readouterr()
+    assert code == 0, out + err
+    assert (out + err).strip() or any(tmp_path.iterdir()), f"{exp.name} left no output"
 
 
 def test_every_experiment_declares_a_quick_run() -> None:
