@@ -11,6 +11,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
+from tolerance import close
 
 import ffgym  # noqa: F401  (registers the ids)
 from ffgym.cell import RobotCell
@@ -109,7 +110,8 @@ def test_v0_reward_unchanged() -> None:
     env = gym.make("ffgym/LinearPath-v0")
     env.reset(seed=0)
     _, reward, *_, info = env.step(ZERO24)
-    assert reward == V0_LINEAR_ZERO_SEED0 == -info["rmse"]
+    assert reward == -info["rmse"]  # same process: exact
+    assert reward == close(V0_LINEAR_ZERO_SEED0)  # committed: the tolerance policy
     extra = {"fault_time", "faulted", "refused", "objective_value", "params", "action_clipped"}
     metric_names = set(all_metrics(env.unwrapped.slots[0].cell.run("standard", seed=0)))
     assert set(info) == metric_names | extra | {"noise_seed", "task"}
@@ -124,7 +126,8 @@ def test_v1_reward_is_the_measured_objective() -> None:
     env.reset(seed=0)
     _, reward, *_, info = env.step(ZERO24)
     assert info["reward_source"] == "measured" and info["measured_source"] == "encoder"
-    assert reward == V1_LINEAR_ZERO_SEED0 == -info["measured_metrics"]["rmse"]
+    assert reward == -info["measured_metrics"]["rmse"]
+    assert reward == close(V1_LINEAR_ZERO_SEED0)
     assert reward == -info["objective_value"]
     seed, cell = info["noise_seed"], env.unwrapped.slots[0].cell
     harness = fault_score(measured_run(info["record"], cell, None, seed), objective("rmse"))
@@ -136,8 +139,8 @@ def test_v1_reward_is_the_measured_objective() -> None:
     env.reset(seed=0)
     _, reward, *_, info = env.step(ZERO24)
     assert info["reward_source"] == "true"
-    assert reward == -info["metrics"]["rmse"] == V0_LINEAR_ZERO_SEED0
-    assert info["measured_metrics"]["rmse"] == -V1_LINEAR_ZERO_SEED0
+    assert reward == -info["metrics"]["rmse"] == close(V0_LINEAR_ZERO_SEED0)
+    assert info["measured_metrics"]["rmse"] == close(-V1_LINEAR_ZERO_SEED0)
     with pytest.raises(ConfigError, match="reward_source"):
         gym.make("ffgym/LinearPath-v1", reward_source="encoder")
 
