@@ -48,7 +48,7 @@ def _fast_job(tuner: str, budget: int) -> dict[str, Any]:
         task_defs={"fast-circle": FAST_CIRCLE},
         tuner_args=args,
     )
-    return harness.run_job(spec)
+    return harness.run_job(spec).to_json()
 
 
 @pytest.mark.parametrize(
@@ -224,7 +224,7 @@ def test_flex_ilc_runs_on_the_ur10() -> None:
         task_defs={"ur10-line": task},
         tuner_args=(("twin_iterations", 1),),
     )
-    r = harness.run_job(spec)
+    r = harness.run_job(spec).to_json()
     assert r["status"] == "ok", r.get("traceback")
     assert r["n_refused"] == 0
     ev = r["evals"][0]
