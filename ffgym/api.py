@@ -101,8 +101,8 @@ class Problem:
         seed: int = 0,
         plant_salt: str | None = None,
     ) -> None:
-        if int(budget) < 1:
-            raise ConfigError(f"budget must be at least 1 plant run, got {budget}")
+        budget = _count("budget", budget, 1)
+        seed = _count("seed", seed, 0)
         name, defs, file_robot = _task(task)
         objective_fn(objective)
         get_scenario(scenario)
@@ -179,17 +179,30 @@ class Problem:
     # ------------------------------------------------------------------ runs
     def __call__(self, x: Sequence[float] | np.ndarray) -> float:
         """One plant run of the feedforward ``x`` (counted): its measured objective, or
-        :data:`ffgym.trials.FAULT_SCORE` for a faulted or refused run."""
+        :data:`ffgym.trials.FAULT_SCORE` for a faulted or refused run. An ``x`` that is not
+        :attr:`dim` finite numbers raises ValueError (as :meth:`evaluate` does) and spends no
+        run."""
         if self._runner.used >= self._runner.budget:
             raise BudgetExhausted(
                 f"the budget of {self._runner.budget} plant runs of this problem is spent "
                 f"({self.spec.task}, seed {self.spec.seed}); make a new Problem to run more"
             )
-        params = np.asarray(x, dtype=float)
+        params = self._check(x)  # a bad x is the caller's error, not a spent run
         _, score = self._runner.run(Trial(params=params))
         if score < self.best_score:
             self.best_score, self.best_x = float(score), params.copy()
         return float(score)
+
+    def _check(self, x: Sequence[float] | np.ndarray) -> np.ndarray:
+        """``x`` as floats of the parametrisation's length, all finite; ValueError otherwise."""
+        try:
+            params = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise ConfigError(
+                f"{self.parametrization.name}: x must be {self.dim} parameter values (numbers), "
+                f"got {x!r}"
+            ) from None
+        return self.parametrization.check(params)
 
     def evaluate(self, x: Sequence[float] | np.ndarray, task: str | None = None) -> dict[str, Any]:
         """``x`` and the standard controller with the same fresh noise (not counted: the
@@ -197,13 +210,14 @@ class Problem:
         metrics, ``improvement_pct``, and ``measured`` (what the encoders saw). The first call
         is the harness's training evaluation; each further call draws new noise. ``task``:
         evaluate on another named task (a held-out path) on the same plant."""
+        params = self._check(x)
         k = self._evals
         self._evals += 1
         cond = Condition("train", self.spec.task) if task is None else Condition(task, task)
         cell = (
             self._cell if task is None else make_cell(self.spec, cond, plant_seed=self._seeds.plant)
         )
-        ff = self._ctx.parametrization_for(TaskView.of(cell)).decode(np.asarray(x, dtype=float))
+        ff = self._ctx.parametrization_for(TaskView.of(cell)).decode(params)
         split = "train" if task is None else "heldout"
         return evaluation(self._runner, cell, ff, self._seeds.eval(k), cond, self.spec.robot, split)
 
@@ -212,6 +226,13 @@ class Problem:
             f"Problem({self.spec.task!r}, robot={self.spec.robot!r}, dim={self.dim}, "
             f"budget={self.budget}, runs_used={self.runs_used}, seed={self.spec.seed})"
         )
+
+
+def _count(what: str, value: object, least: int) -> int:
+    """``value`` as an int of at least ``least``; a ConfigError naming ``what`` otherwise."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        raise ConfigError(f"{what} must be an integer >= {least}, got {value!r}")
+    return int(value)
 
 
 def _choice(t: str | Mapping[str, Any] | TunerChoice) -> str | TunerChoice:

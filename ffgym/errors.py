@@ -15,3 +15,13 @@ class TaskError(FFGymError, ValueError):
 
 class ResultsError(FFGymError):
     """A results file that is corrupt, truncated or of another schema."""
+
+
+def apart(value: float, limit: float, digits: int = 2, kind: str = "f") -> tuple[str, str]:
+    """``value`` and ``limit`` formatted (``{:.<digits><kind>}``) with as many more digits as
+    it takes for them to read differently, so that a message never says "0.63 ... (limit 0.63)"
+    of a value just over its limit (the magnitudes are compared: -2.0001 is over a limit 2)."""
+    for d in range(digits, digits + 12):
+        if f"{abs(value):.{d}{kind}}" != f"{abs(limit):.{d}{kind}}":
+            return f"{value:.{d}{kind}}", f"{limit:.{d}{kind}}"
+    return f"{value:.{digits}{kind}}", f"{limit:.{digits}{kind}}"

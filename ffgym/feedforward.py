@@ -22,7 +22,7 @@ from typing import Literal
 import numpy as np
 
 from ffgym.config import Interface
-from ffgym.errors import ConfigError
+from ffgym.errors import ConfigError, apart
 from ffgym.nominal import NominalModel
 from ffgym.record import FeedforwardSignals, Reference
 
@@ -113,23 +113,28 @@ def check_signals(
     out = (ff.q_c < lo) | (ff.q_c > hi)
     if out.any():
         k, j = _first(out)
+        q, below = ff.q_c[k, j], ff.q_c[k, j] < lo[j]
+        shown, edge = apart(q, (limits.q_low if below else limits.q_high)[j], 4, "g")
+        other = f"{(limits.q_high if below else limits.q_low)[j]:.4g}"
+        low, high = (edge, other) if below else (other, edge)
         return (
-            f"q_c at joint {j + 1}, sample {k} = {ff.q_c[k, j]:.4g} rad is outside the joint "
-            f"range [{limits.q_low[j]:.4g}, {limits.q_high[j]:.4g}]"
+            f"q_c at joint {j + 1}, sample {k} = {shown} rad is outside the joint "
+            f"range [{low}, {high}]"
         )
     out = np.abs(ff.v_ff) > limits.joint_speed * (1.0 + _TOL)
     if out.any():
         k, j = _first(out)
+        shown, limit = apart(ff.v_ff[k, j], limits.joint_speed[j], 4, "g")
         return (
-            f"v_ff at joint {j + 1}, sample {k} = {ff.v_ff[k, j]:.4g} rad/s exceeds the joint "
-            f"speed {limits.joint_speed[j]:.4g} rad/s"
+            f"v_ff at joint {j + 1}, sample {k} = {shown} rad/s exceeds the joint "
+            f"speed {limit} rad/s"
         )
     out = np.abs(ff.tau_ff) > limits.peak_torque * (1.0 + _TOL)
     if out.any():
         k, j = _first(out)
+        shown, limit = apart(ff.tau_ff[k, j], limits.peak_torque[j], 4, "g")
         return (
-            f"tau_ff at joint {j + 1}, sample {k} = {ff.tau_ff[k, j]:.4g} N m exceeds the peak "
-            f"torque {limits.peak_torque[j]:.4g} N m"
+            f"tau_ff at joint {j + 1}, sample {k} = {shown} N m exceeds the peak torque {limit} N m"
         )
     return None
 

@@ -3,13 +3,18 @@
 Write a tuner as a subclass of :class:`Tuner` and run it with
 ``ffgym bench --tuners package.module:Class``. The benchmark calls, in this order::
 
-    tuner = Class()                    # no arguments (registered tuners may take keywords)
+    tuner = Class(**settings)          # the job's settings as keywords (none: Class())
     tuner.setup(ctx)                   # ctx: TuningContext, once
     while ctx.runs_used < ctx.budget and not tuner.done():
         trial = tuner.ask()            # Trial: params of the parametrisation, or raw signals
         tuner.tell(trial, meas, score) # meas: MeasuredRun, score: objective of meas (lower = better)
     tuner.best()                       # final parameter vector (physical units)
     tuner.feedforward(view)            # the tuned signals for every evaluated task (TaskView)
+
+``settings`` are the job's (``--tuner-arg NAME.KEY=VALUE``, a suite file's ``args``); the
+harness builds every tuner of a sweep once before its first job, so a setting the class does not
+take, or a value its ``__init__`` rejects with a ValueError or TypeError, stops the sweep there
+with one line.
 
 **What a tuner sees** (a user of the real robot has the same):
 

@@ -237,7 +237,7 @@ def load_robot(
 
 @lru_cache(maxsize=32)
 def _load_robot(urdf_path: str, tcp_frame: str | None, joints: tuple[str, ...] | None) -> RobotSpec:
-    from ffgym.config.urdf import arm_of, home_pose, tool_rotation_of
+    from ffgym.config.urdf import arm_of, check_mujoco, home_pose, tool_rotation_of
 
     source = Path(urdf_path)
     drives_file = source.parent / "drives.toml"
@@ -290,6 +290,7 @@ def _load_robot(urdf_path: str, tcp_frame: str | None, joints: tuple[str, ...] |
         payload = Payload()
         home = home_pose(urdf, frame)
         rotation = tool_rotation_of(urdf, frame, home)
+    check_mujoco(urdf, source)
     return RobotSpec(
         name=source.stem,
         urdf=urdf,

@@ -112,12 +112,43 @@ def _link(joint: ET.Element, tag: str) -> str:
     return "" if el is None else el.get("link", "")
 
 
+def read_urdf(urdf: str | os.PathLike[str]) -> ET.Element:
+    """The root element of ``urdf``; a ConfigError (one line) if it is not readable XML."""
+    try:
+        return ET.parse(urdf).getroot()
+    except (ET.ParseError, OSError, UnicodeDecodeError) as e:
+        raise ConfigError(f"{urdf}: not a readable URDF ({e})") from None
+
+
+def without_geometry(urdf: str | os.PathLike[str]) -> str:
+    """URDF text without visual/collision elements: the plant has no contacts and is not
+    rendered by MuJoCo, and mesh files (package:// URIs of other robots) need not resolve."""
+    root = read_urdf(urdf)
+    for link in root.iter("link"):
+        for tag in ("visual", "collision"):
+            for el in link.findall(tag):
+                link.remove(el)
+    return ET.tostring(root, encoding="unicode")
+
+
+def check_mujoco(urdf: str | os.PathLike[str], source: str | os.PathLike[str]) -> None:
+    """ConfigError (one line, naming ``source``) if MuJoCo cannot compile the arm's URDF, e.g.
+    an inertia that is not positive definite: found when the robot is loaded, not in a run."""
+    import mujoco
+
+    try:
+        mujoco.MjSpec.from_string(without_geometry(urdf)).compile()
+    except ValueError as e:
+        why = " ".join(str(e).split()).removeprefix("Error: ")
+        raise ConfigError(f"{source}: MuJoCo cannot compile this URDF: {why}") from None
+
+
 def arm_of(
     urdf: str | Path, tcp_frame: str | None = None, joints: tuple[str, ...] | None = None
 ) -> Arm:
     """The arm of ``urdf`` (see the module docstring); ConfigError naming what is wrong."""
     urdf = Path(urdf)
-    root = ET.parse(urdf).getroot()
+    root = read_urdf(urdf)
     links = [lk.get("name", "") for lk in root.findall("link")]
     all_joints = root.findall("joint")
     movable = {j.get("name", ""): j for j in all_joints if j.get("type") in MOVABLE}

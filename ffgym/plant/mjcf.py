@@ -18,32 +18,19 @@
 
 from __future__ import annotations
 
-import os
 
 import mujoco
 import numpy as np
 
 from ffgym.config import ControllerConfig, RobotSpec, TrueParams
-
-
-def _strip_geometry(urdf: os.PathLike[str] | str) -> str:
-    """URDF text without visual/collision elements: the plant has no contacts and is not
-    rendered by MuJoCo, and mesh files (package:// URIs of other robots) need not resolve."""
-    import xml.etree.ElementTree as ET
-
-    root = ET.parse(urdf).getroot()
-    for link in root.iter("link"):
-        for tag in ("visual", "collision"):
-            for el in link.findall(tag):
-                link.remove(el)
-    return ET.tostring(root, encoding="unicode")
+from ffgym.config.urdf import without_geometry
 
 
 def build_mjmodel(
     robot: RobotSpec, tp: TrueParams, cfg: ControllerConfig
 ) -> tuple[mujoco.MjModel, int]:
     """Compile the true plant. Returns the model and the body id of the TCP frame."""
-    spec = mujoco.MjSpec.from_string(_strip_geometry(robot.urdf))
+    spec = mujoco.MjSpec.from_string(without_geometry(robot.urdf))
     spec.compiler.fusestatic = False  # keep the TCP frame and payload as bodies
     spec.option.timestep = cfg.physics_dt
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST

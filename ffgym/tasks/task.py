@@ -15,7 +15,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ffgym.config import ControllerConfig, get_controller
-from ffgym.errors import TaskError
+from ffgym.errors import TaskError, apart
 from ffgym.nominal import NominalModel
 from ffgym.record import Reference
 from ffgym.tasks.geometry import Orientation, Path
@@ -163,9 +163,10 @@ def _build_reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
     over = np.abs(qd) > speed_lim
     if over.any():
         k, j = np.argwhere(over)[0]
+        need, limit = apart(abs(qd[k, j]), speed_lim[j])
         raise TaskError(
-            f"task {task.name!r} needs joint {j + 1} speed {abs(qd[k, j]):.2f} rad/s at "
-            f"t = {k * dt:.3f} s (limit {speed_lim[j]:.2f}); lower the path speed"
+            f"task {task.name!r} needs joint {j + 1} speed {need} rad/s at "
+            f"t = {k * dt:.3f} s (limit {limit}); lower the path speed"
         )
     moving = sd > 0
     tangent = tan.copy()
