@@ -20,16 +20,19 @@ import hashlib
 import importlib
 import importlib.util
 import inspect
+import os
 import re
 import sys
+import types
+import typing
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
 from typing import Any
 
-from ffgym.cliutil import missing_message
-from ffgym.errors import ConfigError
+from ffgym.cliutil import missing_message, require
+from ffgym.errors import ConfigError, FFGymError
 from ffgym.tuning import Tuner
 
 TUNERS: dict[str, str] = {
@@ -139,23 +142,79 @@ def display_name(name: str) -> str:
 
 
 def check_args(name: str, args: dict[str, Any]) -> None:
-    """ConfigError (one line) if the tuner's constructor takes no such keyword arguments."""
+    """ConfigError (one line) if the tuner's constructor takes no such keyword arguments, or a
+    value is not of the type its annotation declares (``popsize: int`` given ``"abc"``)."""
     if not args:
         return
     cls = tuner_class(name)
+    sig = inspect.signature(cls)
     try:
-        inspect.signature(cls).bind(**args)
+        sig.bind(**args)
     except TypeError:
-        sig = inspect.signature(cls)
         known = [p for p in sig.parameters if p not in ("self", "args", "kwargs")]
         raise ConfigError(
             f"tuner {name!r} takes no setting(s) {', '.join(sorted(args))} as given; "
             f"its settings: {', '.join(known) or 'none'}"
         ) from None
+    try:
+        hints = typing.get_type_hints(cls.__init__)
+    except Exception:  # an annotation that does not resolve at run time: nothing to check
+        hints = {}
+    for key, value in args.items():
+        kinds = _plain_types(hints.get(key))
+        if kinds and not _is_a(value, kinds):
+            default = sig.parameters[key].default
+            like = "" if default is inspect.Parameter.empty else f" (its default: {default!r})"
+            what = " or ".join(_WORDS.get(k, k.__name__) for k in kinds if k is not type(None))
+            raise ConfigError(f"tuner {name!r}: {key} must be {what}{like}, got {value!r}")
+
+
+_WORDS: dict[type, str] = {int: "an integer", float: "a number", str: "text", bool: "true or false"}
+
+
+def _plain_types(hint: Any) -> tuple[type, ...]:
+    """The classes of a plain annotation (``int``, ``float | None``, ``str | Path``); empty
+    for anything else (generics, literals, protocols), which is then not checked."""
+    if hint is None:
+        return ()
+    parts = (
+        typing.get_args(hint)
+        if typing.get_origin(hint) in (typing.Union, types.UnionType)
+        else (hint,)
+    )
+    if not all(isinstance(t, type) and typing.get_args(t) == () for t in parts):
+        return ()
+    return tuple(parts)
+
+
+def _is_a(value: Any, kinds: tuple[type, ...]) -> bool:
+    if isinstance(value, bool):  # a TOML true is no count
+        return bool in kinds
+    if isinstance(value, int) and float in kinds:  # popsize = 4 for a float setting
+        return True
+    if isinstance(value, str) and any(issubclass(k, os.PathLike) for k in kinds):
+        return True  # a path given as text
+    return isinstance(value, kinds)
 
 
 def make_tuner(name: str, **kwargs: object) -> Tuner:
-    return tuner_class(name)(**kwargs)
+    """The tuner ``name`` built with its settings; a ConfigError (one line) if its extra is not
+    installed, it takes no such setting, a value is not of the declared type, or its
+    constructor rejects a value (ValueError / TypeError). The harness builds each tuner of a
+    sweep once before the first job, so such a mistake never fails job after job."""
+    cls = tuner_class(name)
+    if cls.extra is not None:
+        try:
+            require(cls.extra, f"tuner {name!r}")
+        except FFGymError as e:
+            raise ConfigError(str(e)) from None
+    check_args(name, dict(kwargs))
+    try:
+        return cls(**kwargs)
+    except FFGymError:
+        raise
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"tuner {name!r}: {' '.join(str(e).split())}") from None
 
 
 @dataclass(frozen=True)
