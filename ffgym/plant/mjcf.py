@@ -18,7 +18,6 @@
 
 from __future__ import annotations
 
-
 import mujoco
 import numpy as np
 

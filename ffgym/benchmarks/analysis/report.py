@@ -48,7 +48,7 @@ from ffgym.benchmarks.analysis.glossary import (
 )
 from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
 from ffgym.benchmarks.analysis.ranking import Cell, Matrix, Ranking, RankRow, Section
-from ffgym.benchmarks.analysis.results import atomic_write_text
+from ffgym.benchmarks.analysis.results import atomic_write_text, writable_folder
 
 # objective_metric lives in tables; callers from before it moved still import it from here
 from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
@@ -280,7 +280,7 @@ def write_report(
     """Write ``folder/README.md`` and ``folder/plots``; ``html``: also the leaderboard page
     ``folder/index.html`` (:mod:`ffgym.benchmarks.analysis.webpage`; job rows link to their files in
     the ``sources`` directories). Warnings go to stderr and into both."""
-    folder = Path(folder)
+    folder = writable_folder(folder, "report folder")
     jobs = as_results(jobs)
     if not jobs:
         raise ResultsError("no job results to report")

@@ -61,7 +61,7 @@ from ffgym.benchmarks.analysis.jobresult import (
     as_results,
     read_json,
 )
-from ffgym.errors import ResultsError
+from ffgym.errors import ConfigError, ResultsError
 
 __all__ = [
     "CHECK_SCHEMA",
@@ -101,6 +101,15 @@ def _clean(obj: Any) -> Any:
     if isinstance(obj, float) and not math.isfinite(obj):
         return None
     return obj
+
+
+def writable_folder(folder: Path | str, what: str) -> Path:
+    """``folder`` as a Path if it is a folder or does not exist yet; a ConfigError (one line)
+    if it names a file, before anything is run or written (the file is left as it is)."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise ConfigError(f"{what} {folder} is a file, not a folder: name a new or existing folder")
+    return folder
 
 
 def atomic_write_text(path: Path, text: str) -> None:

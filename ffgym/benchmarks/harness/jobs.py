@@ -12,7 +12,7 @@ from __future__ import annotations
 from collections.abc import Iterable
 from typing import Any, cast
 
-from ffgym.baselines.registry import check_args, make_tuner, tuner_class
+from ffgym.baselines.registry import make_tuner
 from ffgym.benchmarks.harness.isolation import IsolatedTuner, Isolation, isolated_class, start_tuner
 from ffgym.benchmarks.harness.suites import Condition, JobSpec, job_task
 from ffgym.cell import RobotCell
@@ -121,12 +121,13 @@ def isolated_tuner(spec: JobSpec, iso: Isolation | None) -> IsolatedTuner | None
 
 
 def _declared_class(job: JobSpec, iso: Isolation | None) -> type[Tuner]:
-    """What the job's tuner declares. A tuner that runs isolated is asked in its own process
-    (its settings are checked there too): the harness never imports code it isolates."""
+    """What the job's tuner declares, read from the tuner built once with the job's settings
+    (:func:`~ffgym.baselines.registry.make_tuner`: its extra, its settings' names, types and
+    values, a model path it loads). A tuner that runs isolated is built in its own process:
+    the harness never imports code it isolates."""
     if iso is not None and iso.applies(job.tuner_load, job.plant_salt == PUBLIC_SALT):
         return isolated_class(job.tuner_load, iso, dict(job.tuner_args))
-    check_args(job.tuner_load, dict(job.tuner_args))
-    return tuner_class(job.tuner_load)
+    return type(make_tuner(job.tuner_load, **dict(job.tuner_args)))
 
 
 def validate(jobs: Iterable[JobSpec], isolation: Isolation | None = None) -> None:

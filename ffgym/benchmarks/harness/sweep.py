@@ -361,7 +361,7 @@ def run_sweep(
     run their tuner in its own process, with what limits (None: every job in its worker's
     process; see :func:`run_job`)."""
     resume = resume or retry_failed
-    out = Path(out)
+    out = res.writable_folder(out, "results folder")
     ids = [j.job_id for j in jobs]
     if len(set(ids)) != len(ids):
         raise ConfigError("the sweep lists a job twice")

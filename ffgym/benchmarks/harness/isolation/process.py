@@ -149,6 +149,8 @@ class TunerProcess:
         err, msg = str(reply.get("error", "?")), str(reply.get("message", ""))
         detail = f"{err}: {msg}" if msg else err
         where = f" ({reply['where']})" if reply.get("where") else ""
+        if name == _call_name("init") and err == "ConfigError" and msg:
+            return msg  # a bad setting or a missing extra: the registry's line as it is
         if err == "MemoryError":
             mb = self.iso.memory_mb
             limit = "" if mb is None else f" under --tuner-memory {mb} MB"
