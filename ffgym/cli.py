@@ -33,6 +33,7 @@ from ffgym.cliutil import (
     add_seed,
     missing_message,
     nonnegative_int,
+    text_table,
 )
 from ffgym.errors import FFGymError
 
@@ -123,9 +124,7 @@ def _cmd_tasks(args: argparse.Namespace) -> int:
         *("task", "kind", "length m", "speed m/s", "duration s", "controller", "robot"),
         "description",
     )
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
-    for r in (head, *rows):
-        print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)).rstrip())
+    print("\n".join(text_table(head, rows)))
     return 0
 
 
@@ -150,9 +149,7 @@ def _cmd_tuners(args: argparse.Namespace) -> int:
         for t in infos
     ]
     head = ("tuner", "interfaces", "extra", "description")
-    widths = [max(len(str(x)) for x in col) for col in zip(head, *rows)]
-    for r in (head, *rows):
-        print("  ".join(str(x).ljust(w) for x, w in zip(r, widths)).rstrip())
+    print("\n".join(text_table(head, rows)))
     return 0
 
 

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from collections.abc import Sequence
+from collections.abc import Collection, Iterable, Sequence
 from typing import Any, NoReturn
 
 from ffgym.errors import FFGymError
@@ -217,3 +217,19 @@ def missing_message(module: str, command: str = "this command") -> str:
     if extra == "rl":
         how += " (install a CPU build of torch first: see the README, Install)"
     return f"{command} needs the Python package {top!r}, which is not installed: {how}"
+
+
+def text_table(
+    head: Sequence[str], rows: Iterable[Sequence[object]], right: Collection[int] = ()
+) -> list[str]:
+    """Lines of a plain-text table: every column as wide as its widest entry (a long name
+    widens its column, never shifts the others), two spaces between columns, the columns
+    numbered in ``right`` right-aligned (numbers)."""
+    cells = [[str(x) for x in r] for r in (head, *rows)]
+    widths = [max(len(r[i]) for r in cells) for i in range(len(head))]
+    return [
+        "  ".join(
+            x.rjust(w) if i in right else x.ljust(w) for i, (x, w) in enumerate(zip(r, widths))
+        ).rstrip()
+        for r in cells
+    ]

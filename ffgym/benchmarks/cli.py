@@ -22,7 +22,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ffgym.cliutil import Parser, add_quiet, add_scenario, positive_int
+from ffgym.cliutil import Parser, add_quiet, add_scenario, positive_int, text_table
 from ffgym.errors import FFGymError
 
 if TYPE_CHECKING:
@@ -138,12 +138,9 @@ def _print_summary(jobs: list[JobResult]) -> None:
             key = (robot_label(j.job.robot), j.job.task, e.condition, j.job.tuner)
             imp = e.improvement_pct[om]
             rows.setdefault(key, []).append(imp if imp is not None else np.nan)
-    print(
-        f"{'robot':<8} {'task':<16} {'eval':<16} {'tuner':<16} {'seeds':>5} "
-        f"{'improvement % (mean)':>22}"
-    )
-    for (robot, task, cond, tuner), v in sorted(rows.items()):
-        print(f"{robot:<8} {task:<16} {cond:<16} {tuner:<16} {len(v):>5} {np.nanmean(v):>22.2f}")
+    head = ("robot", "task", "eval", "tuner", "seeds", "improvement % (mean)")
+    lines = [(*key, len(v), f"{np.nanmean(v):.2f}") for key, v in sorted(rows.items())]
+    print("\n".join(text_table(head, lines, right=(4, 5))))
 
 
 def _add_isolation(p: argparse.ArgumentParser) -> None:

@@ -69,8 +69,9 @@ GLOSSARY: tuple[tuple[str, str], ...] = (
     (
         "mean rank",
         "A tuner's rank (1 = best IQM) in each matrix column where it and at least one other "
-        "tuner have a number, averaged; the number of those columns beside it. Tuners that ran "
-        "fewer columns are ranked on fewer.",
+        "tuner have a number, averaged; the number of those columns beside it. Mean ranks over "
+        "different columns do not compare: the matrix groups the tuners by the columns they "
+        "are ranked over (most first) and orders them by mean rank within a group.",
     ),
     (
         "P(X > Y)",

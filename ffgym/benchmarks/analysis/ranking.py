@@ -6,8 +6,11 @@ other suite whose jobs have at least the headline's budget and share two or more
 a cell is the IQM over seeds of the improvement % of the task's objective on the training task
 (true motion, fresh evaluation noise) with its 95 % stratified-bootstrap CI. Another suite's
 training condition that repeats a headline task (same robot, task, objective, interface,
-scenario, plant salt and budget: the same plants) is no column of its own. Rows are ordered by
-their mean rank over the columns where at least two tuners have a number. :func:`rank_rows` is one condition of one
+scenario, plant salt and budget: the same plants) is no column of its own. A row's mean rank is
+over the columns where it and at least one other tuner have a number; mean ranks over different
+columns do not compare (1.0 over 15 columns is not better than 1.9 over 19), so the rows are
+grouped by the columns they are ranked over (:attr:`MatrixRow.ranked_over`; the most columns
+first) and ordered by mean rank within a group. :func:`rank_rows` is one condition of one
 training task, every tuner that ran it, best first, with P(X > Y) against the next row down.
 :func:`seed_warnings` names the comparisons whose tuners ran different seed sets.
 
@@ -152,6 +155,7 @@ class MatrixRow:
     best: tuple[bool, ...]  # the best number of its column (ties: each)
     mean_rank: float  # nan: no column with a number beside another tuner's
     n_ranked: int  # columns the mean rank is over (those where two or more tuners have one)
+    ranked_over: tuple[int, ...] = ()  # those columns' indices: rows compare within one set
 
 
 @dataclass(frozen=True)
@@ -235,6 +239,7 @@ def matrix(jobs: Sequence[JobResult]) -> Matrix | None:
             row.append(cell(_largest_budget(tj), "train", col.metric) if tj else None)
         cells[t] = row
     ranks: dict[str, list[float]] = defaultdict(list)
+    over: dict[str, list[int]] = defaultdict(list)
     best: dict[str, list[bool]] = {t: [False] * len(cols) for t in tuners}
     for k in range(len(cols)):
         have = [(t, x.imp.point) for t in tuners if (x := cells[t][k]) and x.status == "ok"]
@@ -245,6 +250,7 @@ def matrix(jobs: Sequence[JobResult]) -> Matrix | None:
         for (t, v), rank in zip(have, r):
             if len(have) > 1:  # alone in a column is no rank
                 ranks[t].append(float(rank))
+                over[t].append(k)
             best[t][k] = v == top
     rows = [
         MatrixRow(
@@ -253,10 +259,20 @@ def matrix(jobs: Sequence[JobResult]) -> Matrix | None:
             tuple(best[t]),
             float(np.mean(ranks[t])) if ranks[t] else float("nan"),
             len(ranks[t]),
+            tuple(over[t]),
         )
         for t in tuners
     ]
-    rows.sort(key=lambda r: (not np.isfinite(r.mean_rank), r.mean_rank, tuner_key(r.tuner)))
+    # a mean rank compares only with those over the same columns: groups of rows, most first
+    rows.sort(
+        key=lambda r: (
+            not r.n_ranked,
+            -r.n_ranked,
+            r.ranked_over,
+            r.mean_rank if r.n_ranked else 0.0,
+            tuner_key(r.tuner),
+        )
+    )
     elsewhere = sorted({j.job.tuner for g in extra for j in groups[g]} - set(tuners), key=tuner_key)
     return Matrix(suite, cols, tuple(rows), tuple(elsewhere))
 

@@ -6,7 +6,8 @@
 
 - first, the tuner x task matrix of the headline suite (``paper`` when present): IQM
   improvement % of each task's objective with its CI and the runs used, the best per column
-  marked, tuners ordered by mean rank, paper methods named; its heatmap ``plots/matrix_*.png``;
+  marked, tuners grouped by the columns they are ranked over and ordered by mean rank within
+  a group, paper methods named; its heatmap ``plots/matrix_*.png``;
 - warnings (tuners compared over different seed sets), printed on stderr too;
 - per suite (and robot trained on): the IQM over tasks x seeds, COCO's ERT and the solved
   counts per target, P(X > Y) between tuners;
@@ -105,8 +106,10 @@ def matrix_lines(mat: Matrix, heatmap: str | None = None) -> list[str]:
         f"plant runs per job below; ★ best of its column. {n_head} columns of the "
         f"`{mat.suite}` suite's tasks, then {len(mat.columns) - n_head} of other suites' "
         f"training conditions (one that repeats a `{mat.suite}` task on the same plants is not "
-        "repeated). Tuners ordered by mean rank over the columns where two or more tuners have "
-        "a number (the count beside it).",
+        "repeated). A tuner's mean rank is over the columns where it and another tuner have a "
+        "number (the count beside it); mean ranks over different columns do not compare, so "
+        "the tuners are grouped by those columns (most first) and ordered by mean rank within "
+        "a group.",
         "",
         *_md(head, rows),
     ]

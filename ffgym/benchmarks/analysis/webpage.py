@@ -226,8 +226,8 @@ table.matrix col.c-tuner{width:10.5em} table.matrix col.c-rank{width:4.6em}
 table.matrix th,table.matrix td{white-space:normal;overflow-wrap:anywhere;padding:2px 3px}
 table.matrix th.rowhead{text-align:left;background:#f4f6f8}
 table.matrix td{text-align:right} table.matrix thead th{font-size:11px}
-table.matrix th.grp{text-align:center;white-space:nowrap;overflow:hidden;text-overflow:ellipsis;
- overflow-wrap:normal}
+table.matrix th.grp{text-align:center}
+table.matrix tr.tier>*{border-top:2px solid #777}
 td.best{font-weight:bold;outline:2px solid #174;outline-offset:-2px} .star{color:#174}
 td.status{color:#a00;text-align:center} td.none{color:#999;text-align:center}
 .ci{font-size:10px;color:#555;font-weight:normal} .runs{font-size:10px;color:#555}

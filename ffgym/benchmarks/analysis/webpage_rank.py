@@ -89,7 +89,8 @@ def matrix_html(mat: Matrix) -> str:
             groups.append((name, 1))
     top = (
         '<th rowspan="2">tuner</th><th rowspan="2" title="mean rank over the columns the '
-        'tuner has a number in (that many columns)">mean rank</th>'
+        "tuner and another have a number in (that many columns); compared within a group of "
+        'rows ranked over the same columns">mean rank</th>'
         + "".join(
             f'<th colspan="{n}" class="grp" title="{esc(g)}">{esc(g)}</th>' for g, n in groups
         )
@@ -100,10 +101,12 @@ def matrix_html(mat: Matrix) -> str:
         for c in mat.columns
     )
     body = []
-    for r in mat.rows:
+    for i, r in enumerate(mat.rows):
         rank = f"{r.mean_rank:.1f} ({r.n_ranked})" if r.n_ranked else "-"
+        # a line where the columns ranked over change: mean ranks compare within a group
+        tier = ' class="tier"' if i and r.ranked_over != mat.rows[i - 1].ranked_over else ""
         body.append(
-            f'<tr data-tuner="{esc(r.tuner)}"><th class="rowhead">{_tuner(r.tuner)}</th>'
+            f'<tr data-tuner="{esc(r.tuner)}"{tier}><th class="rowhead">{_tuner(r.tuner)}</th>'
             f'<td data-v="{r.mean_rank!r}">{rank}</td>'
             + "".join(_matrix_td(c, b) for c, b in zip(r.cells, r.best))
             + "</tr>"
@@ -122,8 +125,10 @@ def matrix_html(mat: Matrix) -> str:
         f"green: error reduced, red: increased (full colour at ±{FULL_COLOUR_PCT:.0f} %); "
         f"★ best of its column. {n_head} columns of the {esc(mat.suite)} suite's tasks, then "
         f"{len(mat.columns) - n_head} of other suites' training conditions (one that repeats a "
-        f"{esc(mat.suite)} task on the same plants is not repeated). Tuners ordered by mean rank "
-        "over the columns where two or more tuners have a number (the count beside it); a "
+        f"{esc(mat.suite)} task on the same plants is not repeated). A tuner's mean rank is "
+        "over the columns where it and another tuner have a number (the count beside it); mean "
+        "ranks over different columns do not compare, so the tuners are grouped by those "
+        "columns (most first, a line between groups) and ordered by mean rank within a group; a "
         "badge names the paper of a paper method (hover for the citation).</p>",
     ]
     if cited:

@@ -9,6 +9,8 @@ Python API (:mod:`ffgym.api`) build a job from; :func:`validate` finds every mis
 
 from __future__ import annotations
 
+import contextlib
+import sys
 from collections.abc import Iterable
 from typing import Any, cast
 
@@ -127,7 +129,8 @@ def _declared_class(job: JobSpec, iso: Isolation | None) -> type[Tuner]:
     the harness never imports code it isolates."""
     if iso is not None and iso.applies(job.tuner_load, job.plant_salt == PUBLIC_SALT):
         return isolated_class(job.tuner_load, iso, dict(job.tuner_args))
-    return type(make_tuner(job.tuner_load, **dict(job.tuner_args)))
+    with contextlib.redirect_stdout(sys.stderr):  # its prints, as in its job (run_job)
+        return type(make_tuner(job.tuner_load, **dict(job.tuner_args)))
 
 
 def validate(jobs: Iterable[JobSpec], isolation: Isolation | None = None) -> None:

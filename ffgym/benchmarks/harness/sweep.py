@@ -15,6 +15,7 @@ atomically (:mod:`ffgym.benchmarks.analysis.results`) and skips finished jobs wi
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -154,7 +155,12 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     <ffgym.benchmarks.harness.isolation.Isolation.applies>`), the tuner runs in its own process
     (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt the
     file records neither the draw nor any noise seed (null), only the truth hash and the salt
-    id."""
+    id. What the tuner prints goes to stderr, never into the command's output."""
+    with contextlib.redirect_stdout(sys.stderr):
+        return _run_job(spec, isolation)
+
+
+def _run_job(spec: JobSpec, isolation: Isolation | None) -> dict[str, Any]:
     t_start = time.perf_counter()
     out: dict[str, Any] = {
         "schema": res.JOB_SCHEMA,

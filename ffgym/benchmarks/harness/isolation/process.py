@@ -77,6 +77,7 @@ class TunerProcess:
                 cwd=self.cwd,
                 env=env,
                 stdin=subprocess.DEVNULL,
+                stdout=2,  # its prints go where the harness's warnings go, not into its output
                 pass_fds=(theirs.fileno(),),
                 start_new_session=True,  # its own process group: ended as one
             )
