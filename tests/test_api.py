@@ -52,7 +52,7 @@ def test_problem_bad_input_is_one_line() -> None:
     for kw, needle in (
         ({"task": "nope"}, "unknown task 'nope'"),
         ({"task": "linear", "objective": "rmsee"}, "rmsee"),
-        ({"task": "linear", "budget": 0}, "at least 1"),
+        ({"task": "linear", "budget": 0}, "budget must be an integer >= 1"),
     ):
         with pytest.raises(FFGymError, match=needle) as e:
             ffgym.Problem(**kw)  # type: ignore[arg-type]

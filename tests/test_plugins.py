@@ -122,7 +122,7 @@ def test_suite_file_tuner_with_settings_runs_that_tuner(
         capsys, "bench", "--suite", str(f), "--out", str(tmp_path / "o"), "--quiet"
     )
     assert code == 0, err
-    assert seen == [4] and "cma-small" in out
+    assert seen == [4, 4] and "cma-small" in out  # built before the sweep, then for its job
     (job,) = [j for j in res.load_jobs([tmp_path / "o"]) if j["job"]["tuner"] == "cma-small"]
     assert job["job"]["tuner_path"] == "cma-es" and job["job"]["tuner_args"] == {"popsize": 4}
     assert len(job["trials"]) == 6
