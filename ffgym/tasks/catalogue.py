@@ -5,7 +5,7 @@ Each paper's tasks are written for its paper's robot (``Task.robot``): the first
 for ``kr6`` (its KUKA KR 6/1), the third paper's ``circle-*`` for ``ir361`` (its KUKA IR 361).
 The FFR14 versions of the second and third papers' tasks (the only robot they ran on before
 the robot became part of a task) stay available as ``NAME-ffr14``; the second paper's paths
-as they were before ffgym 0.4 (full speed, ``krc1-vff``) as ``lange-path*-vff``.
+in their earlier definition (CHANGELOG.md) (full speed, ``krc1-vff``) as ``lange-path*-vff``.
 """
 
 from __future__ import annotations
@@ -15,19 +15,19 @@ import math
 
 import numpy as np
 
-from ffgym.config import tool_rotation
+from ffgym.config import DEFAULT_ROBOT, tool_rotation
 from ffgym.errors import TaskError
-from ffgym.tasks.geometry import Path, chain, circle, line, polyline
+from ffgym.tasks.geometry import CartesianPath, chain, circle, line, polyline
 from ffgym.tasks.task import Task
 
 
-def _lange_path1() -> Path:
+def _lange_path1() -> CartesianPath:
     edges = polyline([(0.85, -0.35, 0.5), (0.85, 0.0, 0.5), (1.05, 0.0, 0.5)], blend=0.01)
     loop = circle((1.05, 0.12, 0.5), 0.12, (0, 0, 1), start=(0, -1, 0))
     return chain(edges, loop, line((1.05, 0.0, 0.5), (1.25, 0.0, 0.5)))
 
 
-def _lange_path2() -> Path:
+def _lange_path2() -> CartesianPath:
     p = (1.0, 0.0, 0.6)
     horizontal = circle((0.85, 0.0, 0.6), 0.15, (0, 0, 1), start=(1, 0, 0))
     vertical = circle((1.0, 0.0, 0.75), 0.15, (1, 0, 0), start=(0, 0, -1))
@@ -42,9 +42,10 @@ PERIODS = 3
 PERIODIC_MEASURE = (1.0 / PERIODS, 1.0 - 1.0 / PERIODS)
 
 
-#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs; the tasks ``linear-v2`` and
-#: ``circle-v2``): the path profile set from its Table 4 at the robot's tool orientation, the
-#: circle at (0.9, 0, 0.7) at the programmed 1.5 m/s (lateral acceleration 25 m/s^2)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (the ``-v2`` envs; the tasks
+#: ``linear-v2`` and ``circle-v2``): the path profile set from its Table 4 at the robot's tool
+#: orientation, the circle at (0.9, 0, 0.7) at the programmed 1.5 m/s (lateral acceleration 25
+#: m/s^2)
 EARLIER_FIRST_ACCEL, EARLIER_FIRST_JERK = 12.5, 125.0
 
 #: the first paper's unknowns, calibrated to its numbers (docs/xgboost_ilc.md, "Calibrated in
@@ -77,11 +78,11 @@ FIRST_CIRCLE_RADIUS = 0.1
 LANGE_TIME_SCALE = 0.37
 
 
-def _periodic(one: Path) -> Path:
+def _periodic(one: CartesianPath) -> CartesianPath:
     return chain(*([one] * PERIODS))
 
 
-#: the second paper's paths as they were before ffgym 0.4 (the ``-vff`` tasks below)
+#: the second paper's paths in their earlier definition (CHANGELOG.md) (the ``-vff`` tasks below)
 _LANGE_EARLIER = (
     Task(
         "lange-path1",
@@ -115,7 +116,7 @@ _LANGE_EARLIER = (
     ),
 )
 
-#: the first paper's paths as ffgym 0.4 ran them (what the ``-v2`` envs keep)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (what the ``-v2`` envs keep)
 _FIRST_EARLIER = (
     Task(
         "linear-v2",
@@ -128,7 +129,7 @@ _FIRST_EARLIER = (
         plane="horizontal",
         description="line 1400 mm at 1.5 m/s (ffgym 0.4)",
         source="paper 1, Sec. 5",
-        robot="ffr14",
+        robot=DEFAULT_ROBOT,
     ),
     Task(
         "circle-v2",
@@ -141,7 +142,7 @@ _FIRST_EARLIER = (
         plane="horizontal",
         description="circle r = 100 mm at 1.5 m/s (ffgym 0.4)",
         source="paper 1, Sec. 5",
-        robot="ffr14",
+        robot=DEFAULT_ROBOT,
     ),
 )
 
@@ -219,22 +220,22 @@ TASKS: dict[str, Task] = {
 
 #: the second and third papers' tasks on FFR14, the robot they ran on before each paper had its own
 #: (today's definitions; the second paper's earlier ones are the ``-vff`` tasks below)
-FFR14_VERSIONS: tuple[str, ...] = tuple(n for n, t in TASKS.items() if t.robot != "ffr14")
+FFR14_VERSIONS: tuple[str, ...] = tuple(n for n, t in TASKS.items() if t.robot != DEFAULT_ROBOT)
 TASKS.update(
     {
         f"{n}-ffr14": dataclasses.replace(
             TASKS[n],
             name=f"{n}-ffr14",
-            robot="ffr14",
+            robot=DEFAULT_ROBOT,
             description=f"{TASKS[n].description} (on FFR14)",
         )
         for n in FFR14_VERSIONS
     }
 )
 
-#: the first paper's paths on the profile they had before it was set from the paper's Table 4
-#: (the task defaults), otherwise as ffgym 0.4 ran them: what results written before ran, and
-#: what the -v0/-v1 env ids keep
+#: the first paper's paths on the profile they had before it was set from the paper's Table 4 (the
+#: task defaults), otherwise in their earlier definition (CHANGELOG.md): what results written before
+#: ran, and what the -v0/-v1 env ids keep
 EARLIER_PROFILE: tuple[str, ...] = ("linear", "circle")
 TASKS.update(
     {
@@ -251,12 +252,12 @@ TASKS.update(
         for n in EARLIER_PROFILE
     }
 )
-#: the first paper's paths as ffgym 0.4 ran them (the ``-v2`` envs)
+#: the first paper's paths in their earlier definition (CHANGELOG.md) (the ``-v2`` envs)
 EARLIER_FIRST: tuple[str, ...] = tuple(t.name for t in _FIRST_EARLIER)
 
 
-#: the second paper's paths as they were before ffgym 0.4: the profile above at full scale on
-#: the KRC1 with full velocity feedforward (``krc1-vff``); what results written before ran
+#: the second paper's paths in their earlier definition (CHANGELOG.md): the profile above at full
+#: scale on the KRC1 with full velocity feedforward (``krc1-vff``); what results written before ran
 EARLIER_LANGE: tuple[str, ...] = tuple(t.name for t in _LANGE_EARLIER)
 TASKS.update(
     {

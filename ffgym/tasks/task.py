@@ -14,11 +14,11 @@ from typing import Any, Literal
 
 import numpy as np
 
-from ffgym.config import ControllerConfig, get_controller
+from ffgym.config import DEFAULT_ROBOT, ControllerConfig, get_controller
 from ffgym.errors import TaskError, apart
 from ffgym.nominal import NominalModel
 from ffgym.record import Reference
-from ffgym.tasks.geometry import Orientation, Path
+from ffgym.tasks.geometry import CartesianPath, Orientation
 from ffgym.tasks.profile import Motion, plan_motion
 
 
@@ -48,7 +48,7 @@ class Task:
     """
 
     name: str
-    path: Path
+    path: CartesianPath
     speed: float
     accel: float = 10.0
     jerk: float = 100.0
@@ -64,7 +64,7 @@ class Task:
     measure: tuple[float, float] = (0.0, 1.0)
     description: str = ""
     source: str = ""
-    robot: str = "ffr14"
+    robot: str = DEFAULT_ROBOT
     rotation: tuple[tuple[float, ...], ...] | None = field(default=None, repr=False)
     orientation: Orientation | None = field(default=None, repr=False)
 
@@ -200,6 +200,6 @@ def _build_reference(task: Task, nominal: NominalModel, dt: float) -> Reference:
     )
 
 
-def custom_task(path: Path, speed: float, name: str = "custom", **kw: object) -> Task:
+def custom_task(path: CartesianPath, speed: float, name: str = "custom", **kw: object) -> Task:
     """A user path on the default controller; ``kw`` sets any :class:`Task` field."""
     return Task(name=name, path=path, speed=speed, **kw)  # type: ignore[arg-type]

@@ -4,7 +4,7 @@ Runs the first paper's protocol (:mod:`.tuner`) on ``linear`` and ``circle`` (to
 interface, default scenario) through the one trial loop and prints its Tables 2, 3 and 4 beside
 ours. Every plant run of the tuner is counted in ``runs_used``; the before/after rows are three
 extra evaluation runs per task (standard, model, tuned) on one fresh noise seed never used in
-tuning (the evaluation stream of :class:`ffgym.trials.Seeds`). The tuner learns from measured
+tuning (the evaluation stream of :class:`ffgym.seeds.Seeds`). The tuner learns from measured
 joint errors; the tables report the true ones.
 
 Paper (first): "Data-Driven Feedforward Optimization Algorithm for Industrial Robots",
@@ -52,8 +52,8 @@ TASKS = ("linear", "circle")
 
 
 def first_task(path: str, earlier: bool = False) -> Task:
-    """The first paper's ``path`` (``linear`` or ``circle``), as ffgym 0.4 defined it if
-    ``earlier`` (``linear-v2``, ``circle-v2``)."""
+    """The first paper's ``path`` (``linear`` or ``circle``), in its earlier definition
+    (CHANGELOG.md) if ``earlier`` (``linear-v2``, ``circle-v2``)."""
     return get_task(f"{path}-v2" if earlier else path)
 
 
@@ -126,7 +126,7 @@ def reproduce(
     paths (``--accel``/``--jerk``/``--lateral-accel``, a sensitivity study; None: the tasks as
     defined); ``tool``: per path, the tool orientation (tilt about world x, pitch about world
     y, degrees, :func:`~ffgym.config.tool_rotation`; ``--tool``, a sensitivity study; a path
-    not named keeps its task's); ``earlier``: the paths as ffgym 0.4 defined them
+    not named keeps its task's); ``earlier``: the paths in their earlier definition (CHANGELOG.md)
     (``linear-v2``, ``circle-v2``; ``--earlier-paths``), what the studies before ran on."""
     robot = robot or get_task(TASKS[0]).robot
     prof = dict(profile or {})

@@ -9,8 +9,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ffgym.config import DEFAULT_ROBOT
 from ffgym.errors import TaskError
-from ffgym.tasks import Path, Task, circle, custom_task, line, polyline
+from ffgym.tasks import CartesianPath, Task, circle, custom_task, line, polyline
 
 MM = 1e3
 RATED_SPEED = 1.5  # m/s: the first paper's path speed; every test path is within the joint
@@ -113,7 +114,7 @@ class IsoPath:
     and circles) and a one-line description."""
 
     name: str
-    path: Path
+    path: CartesianPath
     corners: tuple[Corner, ...] = ()
     description: str = ""
 
@@ -203,7 +204,7 @@ def check_reachable(
     cube: IsoCube = DEFAULT_CUBE,
     scenario: str = "default",
     speeds: Sequence[float] | None = None,
-    robot: str = "ffr14",
+    robot: str = DEFAULT_ROBOT,
 ) -> None:
     """Build the reference of every test path at every speed (m/s); raises a
     :class:`~ffgym.errors.TaskError` naming the cube, the path and the point otherwise."""
