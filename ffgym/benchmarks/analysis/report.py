@@ -6,7 +6,8 @@
 
 - first, the tuner x task matrix of the headline suite (``paper`` when present): IQM
   improvement % of each task's objective with its CI and the runs used, the best per column
-  marked, tuners ordered by mean rank, paper methods named; its heatmap ``plots/matrix_*.png``;
+  marked, tuners grouped by the columns they are ranked over and ordered by mean rank within
+  a group, paper methods named; its heatmap ``plots/matrix_*.png``;
 - warnings (tuners compared over different seed sets), printed on stderr too;
 - per suite (and robot trained on): the IQM over tasks x seeds, COCO's ERT and the solved
   counts per target, P(X > Y) between tuners;
@@ -47,7 +48,7 @@ from ffgym.benchmarks.analysis.glossary import (
 )
 from ffgym.benchmarks.analysis.jobresult import JobResult, as_results
 from ffgym.benchmarks.analysis.ranking import Cell, Matrix, Ranking, RankRow, Section
-from ffgym.benchmarks.analysis.results import atomic_write_text
+from ffgym.benchmarks.analysis.results import atomic_write_text, writable_folder
 
 # objective_metric lives in tables; callers from before it moved still import it from here
 from ffgym.benchmarks.analysis.tables import UNITS, objective_metric, tuner_key
@@ -104,8 +105,10 @@ def matrix_lines(mat: Matrix, heatmap: str | None = None) -> list[str]:
         f"plant runs per job below; ★ best of its column. {n_head} columns of the "
         f"`{mat.suite}` suite's tasks, then {len(mat.columns) - n_head} of other suites' "
         f"training conditions (one that repeats a `{mat.suite}` task on the same plants is not "
-        "repeated). Tuners ordered by mean rank over the columns where two or more tuners have "
-        "a number (the count beside it).",
+        "repeated). A tuner's mean rank is over the columns where it and another tuner have a "
+        "number (the count beside it); mean ranks over different columns do not compare, so "
+        "the tuners are grouped by those columns (most first) and ordered by mean rank within "
+        "a group.",
         "",
         *_md(head, rows),
     ]
@@ -279,7 +282,7 @@ def write_report(
     """Write ``folder/README.md`` and ``folder/plots``; ``html``: also the leaderboard page
     ``folder/index.html`` (:mod:`ffgym.benchmarks.analysis.webpage`; job rows link to their files in
     the ``sources`` directories). Warnings go to stderr and into both."""
-    folder = Path(folder)
+    folder = writable_folder(folder, "report folder")
     jobs = as_results(jobs)
     if not jobs:
         raise ResultsError("no job results to report")

@@ -15,6 +15,7 @@ atomically (:mod:`ffgym.benchmarks.analysis.results`) and skips finished jobs wi
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -167,7 +168,12 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> JobResult:
     <ffgym.benchmarks.harness.isolation.Isolation.applies>`), the tuner runs in its own process
     (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt
     the record holds neither the draw nor any noise seed (None), only the truth hash and the
-    salt id."""
+    salt id. What the tuner prints goes to stderr, never into the command's output."""
+    with contextlib.redirect_stdout(sys.stderr):
+        return _run_job(spec, isolation)
+
+
+def _run_job(spec: JobSpec, isolation: Isolation | None) -> JobResult:
     t_start = time.perf_counter()
     status, error, trace = "ok", None, None
     pname: str | None = None
@@ -393,7 +399,7 @@ def run_sweep(
     run their tuner in its own process, with what limits (None: every job in its worker's
     process; see :func:`run_job`)."""
     resume = resume or retry_failed
-    out = Path(out)
+    out = res.writable_folder(out, "results folder")
     ids = [j.job_id for j in jobs]
     if len(set(ids)) != len(ids):
         raise ConfigError("the sweep lists a job twice")

@@ -200,6 +200,8 @@ class TunerProcess:
         err, msg = one_line(reply.get("error", "?"), 80), one_line(reply.get("message", ""))
         detail = f"{err}: {msg}" if msg else err
         where = f" ({one_line(reply['where'], 120)})" if reply.get("where") else ""
+        if name == _call_name("init") and err == "ConfigError" and msg:
+            return one_line(msg)  # a bad setting or a missing extra: the registry's line
         if err == "MemoryError":
             mb = self.iso.memory_mb
             limit = "" if mb is None else f" under --tuner-memory {mb} MB"
