@@ -367,3 +367,25 @@ def test_counts_and_text_of_a_tuner() -> None:
             count(bad, "train_runs")
     assert one_line("a\nFAILED x\x1b[2K\rb") == "a FAILED x [2K b"
     assert len(one_line("z" * 10_000)) == 500
+
+
+@pytest.mark.skipif(missing(), reason="sealing unavailable on this machine")
+def test_the_installed_command_seals_a_tuner_outside_the_checkout(tmp_path: Path) -> None:
+    """The ``ffgym`` script of the venv, run from outside the checkout: with an editable install
+    the package is imported through an import hook, not a ``sys.path`` entry, and the sealed
+    process still imports it (only the package folder is bound, never the rest); a file tuner's
+    folder is bound too."""
+    script = Path(sys.executable).parent / "ffgym"
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    out = tmp_path / "out"
+    p = subprocess.run(
+        [str(script), "bench", "--suite", "smoke", "--tasks", "linear", "--seeds", "1",
+         "--budget", "2", "--plant-salt", "a-private-salt", "--out", str(out), "--quiet",
+         "--tuners", f"random-search,{ROOT / 'examples' / 'my_tuner.py'}:CoordinateSearch"],
+        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert p.returncode == 0, p.stderr
+    files = _files(out)
+    assert set(files) == {"random-search", "coordinate-search"}
+    for name, j in files.items():
+        assert j["status"] == "ok" and j["isolation"].startswith("sealed"), (name, j["error"])

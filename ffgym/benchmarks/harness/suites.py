@@ -149,7 +149,7 @@ def display_name(load: str) -> str:
     harness process never imports code it may have to isolate."""
     if not is_path(load):
         return load
-    cls = isolated_class(load, Isolation())
+    cls = isolated_class(load, Isolation().for_sweep([], [load]))  # its file's folder bound
     return cls.name or load.rpartition(":")[2]
 
 

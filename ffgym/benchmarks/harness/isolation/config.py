@@ -196,7 +196,7 @@ def command(iso: Isolation, fd: int) -> tuple[list[str], str, int | None]:
     if level == "sealed":
         bwrap = seal.bwrap_path()
         assert bwrap is not None
-        pre = seal.prefix(bwrap, sys.path, iso.scratch_mb, iso.hide, iso.files)
+        pre = seal.prefix(bwrap, seal.harness_path(), iso.scratch_mb, iso.hide, iso.files)
         data = "".join(f"{a}\0" for a in pre[1:]).encode()
         r, w = os.pipe()
         try:

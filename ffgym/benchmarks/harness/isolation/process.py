@@ -82,7 +82,7 @@ class TunerProcess:
         cmd, self.level, args_fd = command(iso, theirs.fileno())
         self.namespaced = self.level != "process"
         if self.level == "sealed":
-            env = seal.child_env(env, sys.path)
+            env = seal.child_env(env, seal.harness_path())
         try:
             self.proc: subprocess.Popen[bytes] | None = subprocess.Popen(
                 cmd,
@@ -120,7 +120,7 @@ class TunerProcess:
         """The tuner's import path: what the harness could import ('' made absolute), under
         the names a sealed process sees."""
         if self.level == "sealed":
-            return seal.child_path(sys.path)
+            return seal.child_path(seal.harness_path())
         return [os.path.abspath(p) if p else os.getcwd() for p in sys.path]
 
     def limits(self) -> dict[str, Any]:

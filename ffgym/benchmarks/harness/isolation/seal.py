@@ -72,6 +72,18 @@ def is_checkout(root: str) -> bool:
     return (r / "ffgym" / "__init__.py").is_file() and (r / "pyproject.toml").is_file()
 
 
+def harness_path() -> list[str]:
+    """The harness's import roots: ``sys.path``, and the folder ffgym itself is imported from
+    where no entry holds it (an editable install maps the package to its checkout through an
+    import hook, not a ``sys.path`` entry: the sealed process gets the package folder bound,
+    never the rest of the checkout)."""
+    import ffgym
+
+    root = str(Path(ffgym.__file__).resolve().parents[1])
+    real = {os.path.realpath(p) if p else os.getcwd() for p in sys.path}
+    return list(sys.path) if root in real else [*sys.path, root]
+
+
 def import_roots(harness_path: list[str]) -> list[tuple[str, str]]:
     """(folder outside, its name inside) of each harness import root the prefixes do not hold,
     in ``sys.path`` order."""
