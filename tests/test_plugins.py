@@ -306,7 +306,8 @@ def test_failed_job_keeps_its_traceback_and_retry_failed_reruns_it(
 ) -> None:
     f = _suite(tmp_path, '["test_plugins:Flaky"]', budget=1)
     out = tmp_path / "o"
-    bench = ["bench", "--suite", str(f), "--out", str(out), "--quiet"]
+    # in the harness's process: a sealed tuner sees no file outside its scratch (the marker)
+    bench = ["bench", "--suite", str(f), "--out", str(out), "--quiet", "--no-isolate"]
     marker = tmp_path / "bug"
     marker.touch()
     monkeypatch.setenv("FLAKY_MARKER", str(marker))

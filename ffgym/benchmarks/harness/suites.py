@@ -149,6 +149,9 @@ def display_name(load: str) -> str:
     harness process never imports code it may have to isolate."""
     if not is_path(load):
         return load
+    mod = load.rpartition(":")[0]
+    if mod.endswith(".py") and not Path(mod).expanduser().is_file():  # named as written
+        raise ConfigError(f"tuner {load!r}: no such file {mod}")
     cls = isolated_class(load, Isolation().for_sweep([], [load]))  # its file's folder bound
     return cls.name or load.rpartition(":")[2]
 
