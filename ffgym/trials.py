@@ -171,6 +171,7 @@ class TrialRunner:
     def __post_init__(self) -> None:
         self._cells: dict[str, RobotCell] = {}
         self.records: list[RunRecord | None] = []  # with keep_records: per trial, None if refused
+        self._last: RunRecord | None = None  # the last trial's true record (the oracle's truth)
         self._score = objective(self.objective)
         self._param: Parametrization | None = None
         self.ctx: TuningContext | None = None
@@ -263,10 +264,20 @@ class TrialRunner:
         self.log.append(row)
         if self.keep_records:
             self.records.append(rec if isinstance(rec, RunRecord) else None)
+        self._last = rec if isinstance(rec, RunRecord) else None
         return meas, score
 
-    def drive(self, tuner: Tuner, ctx: TuningContext | None = None) -> Tuner:
-        """``setup`` the tuner and ask/tell until the budget is used or it is done."""
+    def drive(
+        self,
+        tuner: Tuner,
+        ctx: TuningContext | None = None,
+        truth: Callable[[RunRecord | None], None] | None = None,
+    ) -> Tuner:
+        """``setup`` the tuner and ask/tell until the budget is used or it is done.
+
+        ``truth``: called with each trial's true record (None: refused) before the tuner is
+        told its measurement. Only the oracle reference (not a tuner: it sees what no user
+        has, :mod:`ffgym.benchmarks.experiments.oracle`) is driven with it."""
         ctx = ctx or self.ctx or self.context()
         tuner.setup(ctx)
         while self.used < self.budget and not tuner.done():
@@ -274,6 +285,8 @@ class TrialRunner:
             trial = tuner.ask()
             meas, score = self.run(trial)
             ctx.runs_used = self.used
+            if truth is not None:
+                truth(self._last)
             tuner.tell(trial, meas, score)
         return tuner
 

@@ -14,7 +14,8 @@ For each task, on the paper suite's job (its plant draw, its trial and evaluatio
   (``K tolerance``: the measured gear torque's dynamic part times ``1/K_true - 1/K_sheet``)
   and the rest (gear hysteresis, the rotors' unknown gearbox inertia, damping, noise);
 * ``oracle ILC``: the same tuner learning on the *true* link error (no estimate error): what the
-  run-to-run non-repeatability (disturbance, friction drift, payload variation, noise) leaves.
+  run-to-run non-repeatability (disturbance, friction drift, payload variation, noise) leaves;
+  the leaderboard's reference row (:mod:`ffgym.benchmarks.experiments.oracle`, the same class).
 
 This script looks at the truth (it builds the job's cell); it is an analysis, not a tuner.
 """
@@ -29,23 +30,11 @@ import numpy as np
 
 from ffgym.baselines.ilc.flex_ilc import FlexILC
 from ffgym.baselines.ilc.twin_ilc import TwinILC
-from ffgym.benchmarks.harness.jobs import job_seeds, make_cell
-from ffgym.benchmarks.harness.suitefile import get_suite
-from ffgym.benchmarks.harness.suites import Condition, JobSpec, expand
+from ffgym.benchmarks.experiments.oracle import Oracle
+from ffgym.benchmarks.harness import Condition, JobSpec, expand, get_suite, job_seeds, make_cell
 from ffgym.metrics import objective
-from ffgym.record import MeasuredRun, RunRecord
 from ffgym.trials import TrialRunner, measured_run
 from ffgym.tuning import Tuner
-
-
-class _Oracle(FlexILC):
-    """flex-ilc learning on the true link error of each trial (the analysis only)."""
-
-    truth: RunRecord | None = None
-
-    def link_estimate(self, rec: MeasuredRun) -> np.ndarray:
-        assert self.truth is not None
-        return np.asarray(self.truth.q)
 
 
 def _spec(task: str, seed: int) -> JobSpec:
@@ -65,16 +54,8 @@ def _drive(tuner: Tuner, spec: JobSpec, runs: int) -> tuple[Tuner, Any, Any]:
         objective=spec.objective,
         seeds=seeds,
         trial_tasks=spec.trial_tasks,
-        keep_records=True,
     )
-    ctx = runner.context()
-    tuner.setup(ctx)
-    while runner.used < runs and not tuner.done():
-        trial = tuner.ask()
-        meas, score = runner.run(trial)
-        if isinstance(tuner, _Oracle):
-            tuner.truth = runner.records[-1]
-        tuner.tell(trial, meas, score)
+    runner.drive(tuner, truth=tuner.see if isinstance(tuner, Oracle) else None)
     ff = tuner.feedforward(runner.view(spec.task))
     return tuner, cell, cell.run(ff, seed=seeds.eval(0))
 
@@ -107,7 +88,7 @@ def analyse(task: str, seed: int, runs: int) -> dict[str, float]:
         e_k = np.zeros_like(err)
     std = cell.run("standard", seed=job_seeds(spec).eval(0))
     _, _, tw = _drive(TwinILC(patience=0), spec, runs)
-    _, _, orc = _drive(_Oracle(patience=0), spec, runs)
+    _, _, orc = _drive(Oracle(), spec, runs)
     qd = ref.q[: meas.n_samples]
     return {
         "standard": float(score(std)),

@@ -106,6 +106,11 @@ def tuner_class(name: str) -> type[Tuner]:
     Tuner subclass; a ConfigError (one line) for anything else."""
     known = TUNERS if name in TUNERS else known_tuners()
     path = known.get(name, name)
+    if name == "oracle" and name not in known:  # the leaderboard's reference row
+        raise ConfigError(
+            "'oracle' is the leaderboard's reference, not a tuner: it learns on the true link "
+            "error, which no user has (ffgym experiment oracle runs it)"
+        )
     if not is_path(path):
         raise ConfigError(
             f"unknown tuner {name!r}; known: {', '.join(known)} "

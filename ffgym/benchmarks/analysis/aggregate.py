@@ -56,7 +56,7 @@ def suite_stats(jobs: Sequence[JobResult], suite: str, robot: str | None = None)
     ok = [
         j
         for j in tables.ok(jobs)
-        if j.job.suite == suite and (robot is None or j.job.robot == robot)
+        if j.job.suite == suite and (robot is None or j.job.robot == robot) and not j.reference
     ]
     tasks = sorted({j.job.task for j in ok})
     tuners = sorted({j.job.tuner for j in ok}, key=tuner_key)

@@ -392,6 +392,8 @@ class JobResult:
     stack: Mapping[str, str] | None = None
     # how a private-salt job's tuner was held: sealed[+landlock], a weaker mode, in-process
     isolation: str | None = None
+    # the oracle reference (it saw the true link error: no tuner, never ranked), not a tuner
+    reference: bool = False
 
     @property
     def job_id(self) -> str:
@@ -446,7 +448,15 @@ class JobResult:
             d,
             what,
             _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256", "stack", "isolation"),
+            (
+                "train_runs",
+                "traceback",
+                "tasks_sha256",
+                "controllers_sha256",
+                "stack",
+                "isolation",
+                "reference",
+            ),
         )
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
@@ -475,6 +485,7 @@ class JobResult:
             controllers_sha256=_digests(d.get("controllers_sha256"), what, "controllers_sha256"),
             stack=_stack(d.get("stack"), what),
             isolation=d.get("isolation"),
+            reference=d.get("reference") is True,
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -504,6 +515,8 @@ class JobResult:
             d["train_runs"] = self.train_runs
         if self.isolation is not None:
             d["isolation"] = self.isolation
+        if self.reference:
+            d["reference"] = True
         d["wall_s"] = self.wall_s
         if self.stack is not None:
             d["stack"] = dict(self.stack)

@@ -28,7 +28,7 @@ import numpy as np
 from scipy import stats as sps
 
 from ffgym.benchmarks import SUITE_DIR
-from ffgym.benchmarks.analysis import stats, tables
+from ffgym.benchmarks.analysis import reference, stats, tables
 from ffgym.benchmarks.analysis.aggregate import SuiteStats, suite_stats
 from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.benchmarks.analysis.stats import Interval
@@ -91,6 +91,7 @@ class Cell:
     not_applicable: int  # evaluations recorded "n/a" (a held-out condition the tuner cannot serve)
     failed: int  # jobs that failed (no evaluation)
     reason: str | None = None  # why "n/a"
+    errors: tuple[tuple[int, float], ...] = ()  # (job seed, tuned error): the oracle ratio's
 
     @property
     def status(self) -> str:
@@ -139,6 +140,11 @@ def cell(jobs: Sequence[JobResult], condition: str, metric: str) -> Cell:
         not_applicable=len(na),
         failed=len(jobs) - len(ok),
         reason=na[0].reason if na else None,
+        errors=tuple(
+            (j.job.seed, float(v))
+            for j, v in zip(ok, tables.values(ok, condition, metric, "tuned"))
+            if np.isfinite(v)
+        ),
     )
 
 
@@ -160,6 +166,7 @@ class Matrix:
     columns: tuple[Column, ...]
     rows: tuple[MatrixRow, ...]
     elsewhere: tuple[str, ...]  # tuners of the other columns that did not run the headline suite
+    reference: MatrixRow | None = None  # the oracle's row: shown, never ranked
 
 
 def headline_suite(jobs: Sequence[JobResult]) -> str | None:
@@ -202,7 +209,9 @@ def _largest_budget(jobs: Sequence[JobResult]) -> list[JobResult]:
 
 
 def matrix(jobs: Sequence[JobResult]) -> Matrix | None:
-    """The tuner x task matrix of the headline suite (None when there are no jobs)."""
+    """The tuner x task matrix of the headline suite (None when there are no jobs); the
+    oracle's jobs are no row of it (:func:`build` adds its reference row)."""
+    jobs = reference.split(jobs)[0]
     suite = headline_suite(jobs)
     if suite is None:
         return None
@@ -413,6 +422,7 @@ class Condition:
     task: str  # the task evaluated
     robot: str  # the robot evaluated on
     rows: tuple[RankRow, ...]
+    reference: tuple[RankRow, ...] = ()  # the oracle's row (never ranked); empty: none
 
 
 @dataclass(frozen=True)
@@ -435,14 +445,19 @@ class Ranking:
     sections: tuple[Section, ...]
     suites: tuple[tuple[str, str, SuiteStats], ...]  # (suite, robot, its across-task stats)
     warnings: tuple[str, ...]
+    floor: reference.Floor = reference.Floor({})  # the oracle's errors (the ratio column)
 
 
-def sections(jobs: Sequence[JobResult]) -> list[Section]:
-    """A section per training task (:func:`groups` order), every condition ranked."""
+def sections(jobs: Sequence[JobResult], refs: Sequence[JobResult] = ()) -> list[Section]:
+    """A section per training task (:func:`groups` order), every condition ranked; ``refs``:
+    the oracle's jobs, a reference row of each condition they ran (not ranked)."""
+    jobs, more = reference.split(jobs)
     out = []
+    by_group = _by_group([*refs, *more])
     for (suite, robot, task), gj in groups(jobs):
+        rj = by_group.get((suite, robot, task), [])
         conds = tuple(
-            Condition(c, etask, erobot, tuple(rank_rows(gj, c)))
+            Condition(c, etask, erobot, tuple(rank_rows(gj, c)), tuple(rank_rows(rj, c)))
             for c, etask, erobot in conditions(gj)
         )
         failed = tuple(j for j in gj if not j.ok)
@@ -450,11 +465,34 @@ def sections(jobs: Sequence[JobResult]) -> list[Section]:
     return out
 
 
+def _reference_row(mat: Matrix | None, refs: Sequence[JobResult]) -> MatrixRow | None:
+    """The oracle's cells of the matrix's columns (its largest budget, as a tuner's)."""
+    if mat is None or not refs:
+        return None
+    g = _by_group(refs)
+    cells = tuple(
+        cell(_largest_budget(rj), "train", col.metric)
+        if (rj := g.get((col.suite, col.robot, col.task)))
+        else None
+        for col in mat.columns
+    )
+    if not any(cells):
+        return None
+    return MatrixRow(reference.REFERENCE, cells, (False,) * len(cells), float("nan"), 0)
+
+
 def build(jobs: Sequence[JobResult]) -> Ranking:
     """The matrix, a section per training task, the across-task statistics per suite and
-    robot, and the seed-set and engine warnings of ``jobs``."""
+    robot, and the seed-set and engine warnings of ``jobs``. The oracle's jobs
+    (:mod:`~ffgym.benchmarks.analysis.reference`) are taken out first: a reference row and
+    each tuner's ratio to it, never a rank, a statistic or a warning."""
+    jobs, refs = reference.split(jobs)
     head = headline_suite(jobs)
     pairs = sorted({(j.job.suite, j.job.robot) for j in jobs}, key=lambda p: (p[0] != head, p))
     suites = tuple((s, r, suite_stats(jobs, s, r)) for s, r in pairs)
     warnings = tuple(seed_warnings(jobs) + engine_warnings(jobs))
-    return Ranking(matrix(jobs), tuple(sections(jobs)), suites, warnings)
+    mat = matrix(jobs)
+    if mat is not None:
+        mat = replace(mat, reference=_reference_row(mat, refs))
+    floor = reference.Floor.of(refs)
+    return Ranking(mat, tuple(sections(jobs, refs)), suites, warnings, floor)

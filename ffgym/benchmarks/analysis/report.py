@@ -32,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from ffgym.benchmarks.analysis import ranking, reportplots
+from ffgym.benchmarks.analysis import ranking, reference, reportplots
 from ffgym.benchmarks.analysis.aggregate import TARGETS, SuiteStats, ert_text, suite_stats
 
 # the benchmark-CI gate has a module of its own; its names stay importable from here
@@ -74,7 +74,7 @@ def _tuner_md(tuner: str) -> str:
 # --------------------------------------------------------------------------- the matrix
 
 
-def _matrix_cell(c: Cell | None, best: bool) -> str:
+def _matrix_cell(c: Cell | None, best: bool, ratio: str = "") -> str:
     if c is None:
         return "-"
     if c.status != "ok":
@@ -83,17 +83,46 @@ def _matrix_cell(c: Cell | None, best: bool) -> str:
     v = f"{c.imp.point:.{digits}f}"
     v = f"**{v}** ★" if best else v
     note = f", {c.note()}" if c.note() else ""
-    return f"{v}<br><sub>{c.imp.fmt_ci(digits)} · {c.runs} runs{note}</sub>"
+    ratio = f" · {ratio}" if ratio else ""
+    return f"{v}<br><sub>{c.imp.fmt_ci(digits)} · {c.runs} runs{note}{ratio}</sub>"
 
 
-def matrix_lines(mat: Matrix, heatmap: str | None = None) -> list[str]:
-    """The headline matrix as Markdown (``heatmap``: its PNG's path relative to the report)."""
+def matrix_ratio(floor: reference.Floor, col: ranking.Column, c: Cell | None) -> str:
+    """A matrix cell's ``N× oracle`` (its error over the oracle's, same seeds and budget)."""
+    if c is None or c.status != "ok":
+        return ""
+    key = (col.suite, col.robot, col.task, c.budget, "train")
+    return reference.ratio_text(floor.ratio(key, c.errors))
+
+
+def reference_md(mat: Matrix, floor: reference.Floor) -> list[str]:
+    """The oracle's row of the matrix (not ranked) and what it is."""
+    r = mat.reference
+    if r is None:
+        return []
+    cells = []
+    for col, c in zip(mat.columns, r.cells):
+        e = floor.error((col.suite, col.robot, col.task, c.budget, "train")) if c else None
+        err = "" if e is None else f"error {e:.4g} {col.unit}"
+        cells.append(_matrix_cell(c, False, err))
+    return [f"| *{reference.REFERENCE_LABEL}* | not ranked | " + " | ".join(cells) + " |"]
+
+
+def matrix_lines(
+    mat: Matrix, heatmap: str | None = None, floor: reference.Floor | None = None
+) -> list[str]:
+    """The headline matrix as Markdown (``heatmap``: its PNG's path relative to the report;
+    ``floor``: the oracle's errors, its reference row and each cell's ratio to it)."""
+    floor = floor or reference.Floor({})
     head = ["tuner", "mean rank (columns)"] + [
         f"{c.label}<br><sub>{c.metric} %</sub>" for c in mat.columns
     ]
     rows = [
         [_tuner_md(r.tuner), f"{r.mean_rank:.1f} ({r.n_ranked})" if r.n_ranked else "-"]
-        + [_matrix_cell(c, b) for c, b in zip(r.cells, r.best)]
+        + [
+            _matrix_cell(c, b, matrix_ratio(floor, col, c))
+            for col, c, b in zip(mat.columns, r.cells, r.best)
+        ]
         for r in mat.rows
     ]
     n_head = sum(c.headline for c in mat.columns)
@@ -107,8 +136,10 @@ def matrix_lines(mat: Matrix, heatmap: str | None = None) -> list[str]:
         f"training conditions (one that repeats a `{mat.suite}` task on the same plants is not "
         "repeated). Tuners ordered by mean rank over the columns where two or more tuners have "
         "a number (the count beside it).",
+        *(["", reference.ORACLE_TEXT] if mat.reference is not None else []),
         "",
         *_md(head, rows),
+        *reference_md(mat, floor),
     ]
     cited = papers_cited(r.tuner for r in mat.rows)
     if cited:
@@ -139,8 +170,12 @@ def _num(x: float, fmt: str = "{:.3f}") -> str:
     return fmt.format(x) if np.isfinite(x) else "-"
 
 
-def rank_table_lines(sec: Section, cond: ranking.Condition) -> list[str]:
-    """One condition of one training task, ranked."""
+def rank_table_lines(
+    sec: Section, cond: ranking.Condition, floor: reference.Floor | None = None
+) -> list[str]:
+    """One condition of one training task, ranked; the oracle's row below (not ranked) and
+    each row's error over the oracle's where it ran the condition (``floor``)."""
+    floor = floor or reference.Floor({})
     om = objective_metric(sec.objective)
     unit = UNITS.get(om, "")
     where = cond.task if cond.robot == sec.robot else f"{cond.task} on {robot_label(cond.robot)}"
@@ -152,18 +187,25 @@ def rank_table_lines(sec: Section, cond: ranking.Condition) -> list[str]:
     head = ["#", "tuner", f"{om} improvement % IQM [95 % CI]", f"standard {om} ({unit})"]
     head += [f"tuned {om} ({unit})", "runs", "seeds", "P(> next)", "param.", "budget"]
     head += [f"{m} %" for m in others] + ["notes"]
+    ref = bool(cond.reference)
+    if ref:
+        head.insert(5, "÷ oracle")
     body = []
-    for i, r in enumerate(rows):
+    for i, r in enumerate(rows + cond.reference):
+        key = (sec.suite, sec.robot, sec.task, r.cell.budget, cond.name)
+        ratio = floor.ratio(key, r.cell.errors) if i < len(rows) else None
+        is_ref = i >= len(rows)
         body.append(
             [
-                str(i + 1) if r.cell.status == "ok" else "-",
-                _tuner_md(r.label),
+                ("ref" if is_ref else str(i + 1)) if r.cell.status == "ok" else "-",
+                f"*{reference.REFERENCE_LABEL}*" if is_ref else _tuner_md(r.label),
                 _imp_md(r),
                 _num(r.standard),
                 _num(r.tuned),
+                *([_num(ratio, "{:.2f}") if ratio is not None else "-"] if ref else []),
                 r.cell.runs,
                 f"{len(r.cell.seeds)} ({ranking.seed_text(r.cell.seeds)})",
-                r.vs_next.fmt(2) if r.vs_next is not None else "-",
+                r.vs_next.fmt(2) if r.vs_next is not None and not is_ref else "-",
                 r.parametrization,
                 str(r.cell.budget),
             ]
@@ -182,10 +224,12 @@ def rank_table_lines(sec: Section, cond: ranking.Condition) -> list[str]:
     ]
 
 
-def section_lines(sec: Section, plot: str | None) -> list[str]:
+def section_lines(
+    sec: Section, plot: str | None, floor: reference.Floor | None = None
+) -> list[str]:
     lines: list[str] = []
     for cond in sec.conditions:
-        lines += rank_table_lines(sec, cond)
+        lines += rank_table_lines(sec, cond, floor)
         if cond.name == "train" and plot:
             lines += ["", f"![convergence, {sec.task}]({plot})"]
     if sec.failed:
@@ -285,6 +329,9 @@ def write_report(
     if not jobs:
         raise ResultsError("no job results to report")
     rk: Ranking = ranking.build(jobs)
+    jobs, refs = reference.split(jobs)  # the oracle: reference rows only (rk has them)
+    if not jobs:
+        raise ResultsError("no tuner's job results to report (only the oracle reference's)")
     for w in rk.warnings:
         print(f"ffgym report: warning: {w}", file=sys.stderr)
     plots = reportplots.plots(jobs, folder / "plots")
@@ -293,14 +340,16 @@ def write_report(
     n_fail = sum(not j.ok for j in jobs)
     lines = [f"# {title}", "", "<!-- generated by `ffgym report`; do not edit by hand -->", ""]
     if rk.matrix is not None:
-        lines += matrix_lines(rk.matrix, f"plots/{heat}" if heat else None) + [""]
+        lines += matrix_lines(rk.matrix, f"plots/{heat}" if heat else None, rk.floor) + [""]
     if rk.warnings:
         lines += [f"**Warning:** {w}." for w in rk.warnings] + [""]
     if preamble:
         lines += [preamble, ""]
     lines += [
         f"{len(jobs)} jobs ({n_fail} failed) in suite(s) {', '.join(suites)}; tuners "
-        f"{', '.join(sorted({j.job.tuner for j in jobs}, key=tuner_key))}. {MEASUREMENT}"
+        f"{', '.join(sorted({j.job.tuner for j in jobs}, key=tuner_key))}"
+        + (f"; {len(refs)} jobs of the reference {reference.REFERENCE_LABEL}" if refs else "")
+        + f". {MEASUREMENT}"
     ]
     if sources:
         lines += ["", "Results from: " + ", ".join(f"`{s}`" for s in sources)]
@@ -336,7 +385,8 @@ def write_report(
             for sec in rk.sections:
                 if (sec.suite, sec.robot) == (suite, robot):
                     name = reportplots.convergence_name(suite, robot, sec.task)
-                    lines += section_lines(sec, f"plots/{name}" if name in made else None)
+                    plot = f"plots/{name}" if name in made else None
+                    lines += section_lines(sec, plot, rk.floor)
         ecdf = [p for p in plots.get(suite, []) if p.startswith("ecdf_")]
         if ecdf:
             lines += ["", f"### Trials to target ({suite})", ""]

@@ -383,7 +383,7 @@ def write_html(
         "says which measurement each statistic uses.</p>",
     ]
     if rk.matrix is not None:
-        body.append(webpage_rank.matrix_html(rk.matrix))
+        body.append(webpage_rank.matrix_html(rk.matrix, rk.floor))
     if rk.warnings:
         body.append(
             '<div class="warn"><b>Warning:</b><ul>'
@@ -391,7 +391,7 @@ def write_html(
             + "</ul></div>"
         )
     body += [
-        webpage_rank.sections_html(rk.sections, plot),
+        webpage_rank.sections_html(rk.sections, plot, rk.floor),
         webpage_rank.aggregate_html(rk.suites),
         '<h2 id="all-rows">All rows</h2>',
         '<p class="legend">Every (robot, scenario, suite, task, condition, tuner) and every job; '

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ffgym.benchmarks.analysis import ranking
+from ffgym.benchmarks.analysis import ranking, reference
 from ffgym.benchmarks.analysis.aggregate import TARGETS, SuiteStats, ert_text
 from ffgym.benchmarks.analysis.glossary import (
     GLOSSARY,
@@ -23,7 +23,7 @@ from ffgym.benchmarks.analysis.glossary import (
     paper_label,
     papers_cited,
 )
-from ffgym.benchmarks.analysis.ranking import Cell, Matrix, RankRow, Section
+from ffgym.benchmarks.analysis.ranking import Cell, Column, Matrix, RankRow, Section
 from ffgym.benchmarks.analysis.reportplots import convergence_name
 from ffgym.benchmarks.analysis.tables import UNITS, objective_metric
 from ffgym.config import DEFAULT_ROBOT, robot_label
@@ -61,7 +61,7 @@ def _cell_title(c: Cell) -> str:
     )
 
 
-def _matrix_td(c: Cell | None, best: bool) -> str:
+def _matrix_td(c: Cell | None, best: bool, ratio: str = "") -> str:
     if c is None:
         return '<td class="none" title="not run">-</td>'
     if c.status != "ok":
@@ -69,6 +69,7 @@ def _matrix_td(c: Cell | None, best: bool) -> str:
         return f'<td class="status" title="{esc(c.status + why)}">{esc(c.status)}</td>'
     mark = '<span class="star" aria-label="best">★</span>' if best else ""
     note = f'<div class="ci">{esc(c.note())}</div>' if c.note() else ""
+    note += f'<div class="ci oracle">{esc(ratio)}</div>' if ratio else ""
     digits = 0 if abs(c.imp.point) >= 100 else 1  # keeps -2491 [-2601, -2442] narrow
     return (
         f'<td class="{"best" if best else "val"}" data-v="{c.imp.point!r}" '
@@ -79,7 +80,31 @@ def _matrix_td(c: Cell | None, best: bool) -> str:
     )
 
 
-def matrix_html(mat: Matrix) -> str:
+def _ratio(floor: reference.Floor, col: Column, c: Cell | None) -> str:
+    """A cell's ``N× oracle`` (its error over the oracle's, same seeds and budget)."""
+    if c is None or c.status != "ok":
+        return ""
+    key = (col.suite, col.robot, col.task, c.budget, "train")
+    return reference.ratio_text(floor.ratio(key, c.errors))
+
+
+def _reference_tr(mat: Matrix, floor: reference.Floor) -> str:
+    """The oracle's row: its cells and errors, no rank."""
+    r = mat.reference
+    if r is None:
+        return ""
+    tds = []
+    for col, c in zip(mat.columns, r.cells):
+        e = floor.error((col.suite, col.robot, col.task, c.budget, "train")) if c else None
+        tds.append(_matrix_td(c, False, "" if e is None else f"error {e:.4g} {col.unit}"))
+    return (
+        f'<tr class="reference" data-tuner="{esc(r.tuner)}"><th class="rowhead">'
+        f"<i>{esc(reference.REFERENCE_LABEL)}</i></th><td>not ranked</td>" + "".join(tds) + "</tr>"
+    )
+
+
+def matrix_html(mat: Matrix, floor: reference.Floor | None = None) -> str:
+    floor = floor or reference.Floor({})
     groups: list[tuple[str, int]] = []
     for c in mat.columns:
         name = f"{c.suite} suite" if c.headline else c.suite
@@ -105,9 +130,13 @@ def matrix_html(mat: Matrix) -> str:
         body.append(
             f'<tr data-tuner="{esc(r.tuner)}"><th class="rowhead">{_tuner(r.tuner)}</th>'
             f'<td data-v="{r.mean_rank!r}">{rank}</td>'
-            + "".join(_matrix_td(c, b) for c, b in zip(r.cells, r.best))
+            + "".join(
+                _matrix_td(c, b, _ratio(floor, col, c))
+                for col, c, b in zip(mat.columns, r.cells, r.best)
+            )
             + "</tr>"
         )
+    body.append(_reference_tr(mat, floor))
     n_head = sum(c.headline for c in mat.columns)
     cited = papers_cited(r.tuner for r in mat.rows)
     out = [
@@ -126,6 +155,8 @@ def matrix_html(mat: Matrix) -> str:
         "over the columns where two or more tuners have a number (the count beside it); a "
         "badge names the paper of a paper method (hover for the citation).</p>",
     ]
+    if mat.reference is not None:
+        out.append(f'<p class="legend">{esc(reference.ORACLE_TEXT)}</p>')
     if cited:
         out.append(
             '<ul class="legend">'
@@ -147,7 +178,9 @@ def _num(x: float) -> str:
     return f"{x:.4g}" if np.isfinite(x) else "-"
 
 
-def _rank_tr(i: int, r: RankRow) -> str:
+def _rank_tr(i: int, r: RankRow, ratio: str | None = None, ref: bool = False) -> str:
+    """One row; ``ratio``: its ÷ oracle cell (None: the table has no such column); ``ref``:
+    the oracle's row (no rank)."""
     c = r.cell
     if c.status == "ok":
         imp = (
@@ -157,24 +190,43 @@ def _rank_tr(i: int, r: RankRow) -> str:
     else:
         why = f": {c.reason}" if c.reason else ""
         imp = f'<td class="status">{esc(c.status + why)}</td>'
-    vs = r.vs_next.fmt(2) if r.vs_next is not None else "-"
+    vs = r.vs_next.fmt(2) if r.vs_next is not None and not ref else "-"
+    rank = ("ref" if ref else str(i + 1)) if c.status == "ok" else "-"
+    name = f"<i>{esc(reference.REFERENCE_LABEL)}</i>" if ref else _tuner(r.tuner)
+    div = "" if ratio is None else f"<td>{esc(ratio)}</td>"
+    cls = ' class="reference"' if ref else ""
     return (
-        f'<tr data-tuner="{esc(r.tuner)}"><td>{i + 1 if c.status == "ok" else "-"}</td>'
-        f"<td>{_tuner(r.tuner)}{esc(r.label[len(r.tuner) :])}</td>{imp}"
+        f'<tr{cls} data-tuner="{esc(r.tuner)}"><td>{rank}</td>'
+        f"<td>{name}{esc(r.label[len(r.tuner) :])}</td>{imp}"
         f'<td data-v="{r.standard!r}">{_num(r.standard)}</td>'
-        f'<td data-v="{r.tuned!r}">{_num(r.tuned)}</td><td>{esc(c.runs)}</td>'
+        f'<td data-v="{r.tuned!r}">{_num(r.tuned)}</td>{div}<td>{esc(c.runs)}</td>'
         f"<td>{len(c.seeds)} ({esc(ranking.seed_text(c.seeds))})</td><td>{esc(vs)}</td>"
         f"<td>{esc(c.note() or '-')}</td></tr>"
     )
 
 
-def _rank_table(tid: str, sec: Section, cond: ranking.Condition) -> str:
+def _rank_table(
+    tid: str, sec: Section, cond: ranking.Condition, floor: reference.Floor | None = None
+) -> str:
     om = objective_metric(sec.objective)
     unit = UNITS.get(om, "")
     head = ["#", "tuner", f"{om} improvement % IQM [95 % CI]", f"standard ({unit})"]
     head += [f"tuned ({unit})", "runs", "seeds", "P(> next)", "notes"]
+    has_ref = bool(cond.reference)
+    if has_ref:
+        head.insert(5, "÷ oracle")
+    floor = floor or reference.Floor({})
+
+    def ratio(r: RankRow) -> str | None:
+        if not has_ref:
+            return None
+        key = (sec.suite, sec.robot, sec.task, r.cell.budget, cond.name)
+        x = floor.ratio(key, r.cell.errors)
+        return "-" if x is None else f"{x:.2f}"
+
     ths = "".join(f"<th>{esc(h)}</th>" for h in head)
-    rows = "".join(_rank_tr(i, r) for i, r in enumerate(cond.rows))
+    rows = "".join(_rank_tr(i, r, ratio(r)) for i, r in enumerate(cond.rows))
+    rows += "".join(_rank_tr(0, r, "-", ref=True) for r in cond.reference)
     return (
         f'<table id="{tid}" class="rank"><thead><tr>{ths}</tr></thead><tbody>{rows}</tbody></table>'
     )
@@ -187,7 +239,11 @@ def _cond_title(sec: Section, cond: ranking.Condition) -> str:
     return f"evaluated on {cond.name} ({where})"
 
 
-def sections_html(secs: tuple[Section, ...], plot: Callable[[str], str | None]) -> str:
+def sections_html(
+    secs: tuple[Section, ...],
+    plot: Callable[[str], str | None],
+    floor: reference.Floor | None = None,
+) -> str:
     """A block per training task: its training ranking beside its convergence plot (``plot``:
     name -> ``<img>`` or None), the held-out conditions folded below."""
     out = [
@@ -209,7 +265,7 @@ def sections_html(secs: tuple[Section, ...], plot: Callable[[str], str | None]) 
         held = [c for c in sec.conditions if c.name != "train"]
         out.append('<div class="pair">')
         for c in train:
-            out.append(f"<div>{_rank_table(f'rank-{k}-train', sec, c)}</div>")
+            out.append(f"<div>{_rank_table(f'rank-{k}-train', sec, c, floor)}</div>")
         if img:
             out.append(f"<figure>{img}</figure>")
         out.append("</div>")
@@ -217,7 +273,7 @@ def sections_html(secs: tuple[Section, ...], plot: Callable[[str], str | None]) 
             out.append(f"<details><summary>{len(held)} held-out condition(s)</summary>")
             for i, c in enumerate(held):
                 out.append(f"<h4>{esc(_cond_title(sec, c))}</h4>")
-                out.append(_rank_table(f"rank-{k}-{i}", sec, c))
+                out.append(_rank_table(f"rank-{k}-{i}", sec, c, floor))
             out.append("</details>")
         if sec.failed:
             items = "".join(

@@ -78,6 +78,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             "tuner tables: zero-shot and moonshot tuners on held-out paths",
         ),
         Experiment(
+            "oracle",
+            f"{_PKG}.oracle:main",
+            "study",
+            "the leaderboard's reference row: ILC on the true link error (no user can run it)",
+        ),
+        Experiment(
             "ilc-model-error",
             f"{_PKG}.ilc_model_error:main",
             "study",

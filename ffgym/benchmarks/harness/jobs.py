@@ -129,11 +129,16 @@ def _declared_class(job: JobSpec, iso: Isolation | None) -> type[Tuner]:
     return tuner_class(job.tuner_load)
 
 
-def validate(jobs: Iterable[JobSpec], isolation: Isolation | None = None) -> None:
+def validate(
+    jobs: Iterable[JobSpec],
+    isolation: Isolation | None = None,
+    reference: type[Tuner] | None = None,
+) -> None:
     """Fail fast (ConfigError / TaskError, one line) on everything that cannot work, before
     any run: names, tuners (their settings and what they declare they need), interfaces and
     parametrisations, and every task's reference on its robot (reachable, within the joint
-    speeds: what ``ffgym run`` checks first)."""
+    speeds: what ``ffgym run`` checks first). ``reference``: the class every job runs instead
+    of its named tuner (the oracle reference: checked as declared, never looked up by name)."""
     jobs = list(jobs)
     if isolation is not None and any(
         isolation.applies(j.tuner_load, False) for j in jobs if j.plant_salt != PUBLIC_SALT
@@ -143,7 +148,7 @@ def validate(jobs: Iterable[JobSpec], isolation: Isolation | None = None) -> Non
     for j in jobs:
         key = repr((j.tuner_load, j.tuner_args, j.plant_salt == PUBLIC_SALT))
         if key not in classes:
-            classes[key] = _declared_class(j, isolation)
+            classes[key] = reference or _declared_class(j, isolation)
     for name in sorted(
         {j.robot for j in jobs} | {c.robot for j in jobs for c in j.heldout if c.robot}
     ):

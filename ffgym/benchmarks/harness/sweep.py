@@ -146,7 +146,9 @@ def not_applicable(cond: Condition, robot: str, seed: int, reason: str) -> dict[
     }
 
 
-def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]:
+def run_job(
+    spec: JobSpec, isolation: Isolation | None = None, reference: type[Tuner] | None = None
+) -> dict[str, Any]:
     """Run one job and return its result record (schema in :mod:`ffgym.benchmarks.analysis.results`).
 
     The job's plant is the draw ``Seeds(spec.seed, spec.plant_salt).plant`` of its scenario;
@@ -158,7 +160,12 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
     <ffgym.benchmarks.harness.isolation.Isolation.applies>`), the tuner runs in its own process
     (:mod:`ffgym.benchmarks.harness.isolation`); None: in this one. Under a private plant salt the
     file records neither the draw nor any noise seed (null), only the truth hash and the salt
-    id."""
+    id.
+
+    ``reference``: not the job's tuner but this class (built with the job's ``tuner_args``),
+    driven with each trial's true record (:meth:`~ffgym.trials.TrialRunner.drive`'s ``truth``;
+    the class's ``see``): the oracle reference of :mod:`ffgym.benchmarks.experiments.oracle`,
+    which no user can run. Its file records ``"reference": true``."""
     t_start = time.perf_counter()
     out: dict[str, Any] = {
         "schema": res.JOB_SCHEMA,
@@ -179,7 +186,10 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         seeds = job_seeds(spec)
         draw = seeds.plant
         objective(spec.objective)
-        tuner = isolated_tuner(spec, isolation) or job_tuner(spec)
+        if reference is not None:
+            tuner = reference(**dict(spec.tuner_args))
+        else:
+            tuner = isolated_tuner(spec, isolation) or job_tuner(spec)
         cell = make_cell(spec, plant_seed=draw)
         out["plant"] = {
             "draw": draw if public else None,
@@ -208,7 +218,8 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         out["trials"] = runner.log
         ctx = runner.context()
         out["objective_source"] = ctx.objective_source
-        runner.drive(tuner, ctx)
+        see = getattr(tuner, "see", None) if reference is not None else None
+        runner.drive(tuner, ctx, see)  # only a reference is handed the truth
         if needs:
             out["best_params"] = [float(x) for x in np.asarray(tuner.best(), dtype=float)]
         conditions = [Condition("train", spec.task)] + list(spec.heldout)
@@ -252,6 +263,8 @@ def run_job(spec: JobSpec, isolation: Isolation | None = None) -> dict[str, Any]
         out.update(status="error", error=str(e), evals=[])
     if runs is not None:
         out["train_runs"] = runs
+    if reference is not None:
+        out["reference"] = True
     out["wall_s"] = time.perf_counter() - t_start
     out["stack"] = stack_versions()  # what the numbers were made with
     return out
@@ -287,10 +300,15 @@ def _init_worker() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 
-def _local(todo: list[JobSpec], workers: int, isolation: Isolation | None = None):
+def _local(
+    todo: list[JobSpec],
+    workers: int,
+    isolation: Isolation | None = None,
+    reference: type[Tuner] | None = None,
+):
     if workers <= 1:
         for spec in todo:
-            yield run_job(spec, isolation)
+            yield run_job(spec, isolation, reference)
         return
     import multiprocessing as mp
 
@@ -298,7 +316,7 @@ def _local(todo: list[JobSpec], workers: int, isolation: Isolation | None = None
     with ProcessPoolExecutor(
         max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker
     ) as pool:
-        pending = {pool.submit(run_job, s, isolation) for s in todo}
+        pending = {pool.submit(run_job, s, isolation, reference) for s in todo}
         while pending:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in done:
@@ -367,6 +385,7 @@ def run_sweep(
     retry_failed: bool = False,
     mix: bool = False,
     isolation: Isolation | None = None,
+    reference: type[Tuner] | None = None,
 ) -> SweepOutcome:
     """Run every job not yet in ``out`` and write each one atomically as it finishes.
 
@@ -374,7 +393,8 @@ def run_sweep(
     implies ``resume``). ``out`` holding another sweep (its ``sweep.json`` lists other jobs) is
     an error unless ``mix``: then this sweep's jobs are added to it. ``isolation``: which jobs
     run their tuner in its own process, with what limits (None: every job in its worker's
-    process; see :func:`run_job`)."""
+    process; see :func:`run_job`). ``reference``: every job runs this reference class instead
+    of a tuner (:func:`run_job`; local executor, in-process)."""
     resume = resume or retry_failed
     out = Path(out)
     ids = [j.job_id for j in jobs]
@@ -384,7 +404,9 @@ def run_sweep(
         isolation = isolation.for_sweep([str(out)], [j.tuner_load for j in jobs])
     if isolation is not None and jobs:  # all the harness imports, before any tuner starts
         preload(lambda: make_cell(jobs[0]).run("standard"))
-    validate(jobs, isolation)
+    validate(jobs, isolation, reference)
+    if reference is not None and (executor != "local" or isolation is not None):
+        raise ConfigError("a reference runs on the local executor, in its worker's process")
     if executor not in ("local", "ray"):
         raise ConfigError(f"unknown executor {executor!r}; known: local, ray")
     if workers < 1:
@@ -428,7 +450,7 @@ def run_sweep(
         stream = (
             _ray(todo, workers, ray_address, isolation)
             if executor == "ray"
-            else _local(todo, workers, isolation)
+            else _local(todo, workers, isolation, reference)
         )
         for result in stream:
             res.write_job(out, result, before=sums.record)
