@@ -89,7 +89,7 @@ def oracle_jobs(
     ``flex-ilc`` where its file gives any."""
     s = harness.get_suite(suite)
     args = dict(s.tuner_settings["flex-ilc"].args) if "flex-ilc" in s.tuner_settings else {}
-    choice = harness.TunerChoice(REFERENCE, REFERENCE, tuple(sorted(args.items())))
+    choice = harness.TunerChoice(REFERENCE, f"{__name__}:Oracle", tuple(sorted(args.items())))
     return harness.expand(s, tuners=[choice], seeds=seeds, budget=budget, tasks=tasks)
 
 
