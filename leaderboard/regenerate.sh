@@ -23,6 +23,11 @@ bench --suite paper --tuners lange-universal,lange-adapted,lange-commands --task
 bench --suite paper --tuners twin-ilc,no-ilc,p-ilc,bo,ngopt --seeds "$S" --out $R/paper-new
 # ... past the elastic floor: ILC on the link error estimated with the gear datasheet
 bench --suite paper --tuners flex-ilc --seeds "$S" --out $R/paper-new-flex
+# ... and the floor: the oracle reference row (flex-ilc's ILC on the true link error; no tuner,
+# never ranked), on the same jobs, at the budgets the tuners ran them with
+oracle() { ffgym experiment oracle "$@" --workers "$W" --quiet > /dev/null || echo "oracle: failed jobs above"; }
+oracle --seeds "$S" --out $R/paper-oracle
+oracle --tasks lange-path1,lange-path2 --budget 60 --seeds "$S" --out $R/paper-oracle-lange
 # ... and with a laser tracker granted (what the TCP measurement buys; twin-ilc on 2 seeds)
 bench --suite paper-tracker --tuners flex-ilc --seeds "$S" --out $R/paper-tracker --mix  # resumable beside twin-ilc's
 bench --suite paper-tracker --tuners twin-ilc --seeds 2 --out $R/paper-tracker --mix

@@ -23,6 +23,8 @@ def test_oracle_is_no_tuner() -> None:
     assert "oracle" not in TUNERS and "oracle" not in known_tuners()
     with pytest.raises(ConfigError, match="reference, not a tuner"):
         tuner_class("oracle")
+    with pytest.raises(ConfigError, match="reference, not a tuner"):  # ffgym bench --tuners oracle
+        harness.expand(harness.get_suite("smoke"), tuners=["oracle"])
 
 
 @pytest.fixture(scope="module")

@@ -377,8 +377,7 @@ def report_main(argv: Sequence[str]) -> int:
     if args.html:
         print(f"leaderboard page: {out.with_name('index.html')}")
     if args.write_check:
-        tuners = [j for j in jobs if not j.reference]  # the oracle reference is no tuner
-        n = write_check(tuners, args.write_check, args.tolerance)
+        n = write_check(jobs, args.write_check, args.tolerance)
         print(f"check file with {n} entries (tolerance {args.tolerance:g} %): {args.write_check}")
     return 0
 

@@ -7,7 +7,18 @@ import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
-from ffgym.docfigures import code, engine, flex, iso, lange, leaderboard, papers, perf, robots
+from ffgym.docfigures import (
+    code,
+    engine,
+    flex,
+    iso,
+    lange,
+    leaderboard,
+    oracle,
+    papers,
+    perf,
+    robots,
+)
 from ffgym.docfigures.common import Repo, find_repo
 
 #: the first line of the package docstring (the help text)
@@ -32,6 +43,7 @@ BLOCKS: dict[str, Block] = {
     "tuners": Block("README.md", leaderboard.tuners_block),
     "iso9283": Block("README.md", iso.iso9283_block),
     "leaderboard": Block("README.md", leaderboard.leaderboard_block),
+    "oracle": Block("README.md", oracle.oracle_summary_block),
     "performance-table": Block("docs/performance.md", perf.performance_table_block),
     "isolation-overhead": Block("docs/performance.md", perf.isolation_overhead_block),
     "deps-drift": Block("docs/testing.md", engine.deps_drift_block),
@@ -49,6 +61,7 @@ BLOCKS: dict[str, Block] = {
     "flex-moonshot": Block("docs/tuners.md", flex.moonshot_block),
     "flex-heldout": Block("docs/tuners.md", flex.heldout_block),
     "flex-tracker": Block("docs/tuners.md", flex.tracker_block),
+    "oracle-table": Block("docs/tuners.md", oracle.oracle_table_block),
     "bands": Block("docs/fidelity.md", papers.bands_block),
     "ablation": Block("docs/fidelity.md", papers.ablation_block),
     "draws": Block("docs/fidelity.md", papers.draws_block),

@@ -144,6 +144,11 @@ def _clean_means(jobs: list[JobResult]) -> dict[_EntryKey, tuple[float, int]]:
     return out
 
 
+def _tuners(jobs: _Jobs) -> list[JobResult]:
+    """The tuners' jobs: the oracle reference's are no benchmark entry (never gated)."""
+    return [j for j in as_results(jobs) if not j.reference]
+
+
 def write_check(jobs: _Jobs, path: Path, tolerance_pct: float) -> int:
     """Commit the current numbers: mean tuned objective per (suite, robot, task, condition,
     tuner, budget) with a relative tolerance, for every group the gate passes as it is (see
@@ -163,7 +168,7 @@ def write_check(jobs: _Jobs, path: Path, tolerance_pct: float) -> int:
             "seeds": n,
             "tolerance_pct": tolerance_pct,
         }
-        for k, (v, n) in sorted(_clean_means(as_results(jobs)).items())
+        for k, (v, n) in sorted(_clean_means(_tuners(jobs)).items())
     ]
     write_json(path, {"schema": CHECK_SCHEMA, "entries": entries})
     return len(entries)
@@ -250,7 +255,7 @@ def gate(
     :class:`Failure` per failing entry (module docstring). A check file none of whose entries
     is in the run is a :class:`~ffgym.errors.ConfigError` (the wrong file)."""
     entries = _entries(path) if entries is None else entries
-    groups = _by_group(as_results(jobs))
+    groups = _by_group(_tuners(jobs))
     failures: list[Failure] = []
     missing: list[str] = []
     compared = 0

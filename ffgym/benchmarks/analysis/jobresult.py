@@ -362,6 +362,8 @@ _JOB_KEYS = (
     "wall_s",
 )
 _RULES_KEYS = ("plant", "objective_source", "n_refused")
+_OPTIONAL_KEYS: tuple[str, ...] = ("train_runs", "traceback", "tasks_sha256", "stack")
+_OPTIONAL_KEYS += ("controllers_sha256", "isolation", "reference")
 
 
 @dataclass(frozen=True)
@@ -392,8 +394,7 @@ class JobResult:
     stack: Mapping[str, str] | None = None
     # how a private-salt job's tuner was held: sealed[+landlock], a weaker mode, in-process
     isolation: str | None = None
-    # the oracle reference (it saw the true link error: no tuner, never ranked), not a tuner
-    reference: bool = False
+    reference: bool = False  # the oracle (it saw the true link error): no tuner, never ranked
 
     @property
     def job_id(self) -> str:
@@ -444,20 +445,7 @@ class JobResult:
                 f"{what} is not a job result of schema {JOB_SCHEMA} (schema: {got!r})"
             )
         legacy = d["schema"] in LEGACY_JOB_SCHEMAS
-        d = _fields(
-            d,
-            what,
-            _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            (
-                "train_runs",
-                "traceback",
-                "tasks_sha256",
-                "controllers_sha256",
-                "stack",
-                "isolation",
-                "reference",
-            ),
-        )
+        d = _fields(d, what, _JOB_KEYS + (() if legacy else _RULES_KEYS), _OPTIONAL_KEYS)
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
         return cls(
@@ -515,8 +503,7 @@ class JobResult:
             d["train_runs"] = self.train_runs
         if self.isolation is not None:
             d["isolation"] = self.isolation
-        if self.reference:
-            d["reference"] = True
+        d.update({"reference": True} if self.reference else {})
         d["wall_s"] = self.wall_s
         if self.stack is not None:
             d["stack"] = dict(self.stack)

@@ -86,11 +86,12 @@ def oracle_jobs(
 ) -> list[harness.JobSpec]:
     """The suite's jobs with the oracle in place of a tuner: the same seeds (plant draws,
     noise) and budget as any tuner's job of that suite; the settings of the suite's
-    ``flex-ilc`` where its file gives any."""
+    ``flex-ilc`` where its file gives any. Ordered seed by seed."""
     s = harness.get_suite(suite)
     args = dict(s.tuner_settings["flex-ilc"].args) if "flex-ilc" in s.tuner_settings else {}
     choice = harness.TunerChoice(REFERENCE, f"{__name__}:Oracle", tuple(sorted(args.items())))
-    return harness.expand(s, tuners=[choice], seeds=seeds, budget=budget, tasks=tasks)
+    jobs = harness.expand(s, tuners=[choice], seeds=seeds, budget=budget, tasks=tasks)
+    return sorted(jobs, key=lambda j: j.seed)  # seed by seed: a stopped run covers every task
 
 
 def summary(jobs: Sequence[Any]) -> list[str]:

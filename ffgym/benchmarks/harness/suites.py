@@ -191,7 +191,7 @@ def resolve_tuners(
     (``settings``: a suite file's), or text for :func:`tuner_choice`; ``args`` (NAME -> {key:
     value}, the command line's ``--tuner-arg``) are added to the named tuner's arguments.
     Names must be distinct and may not pass for a registered tuner they are not."""
-    from ffgym.baselines.registry import check_args, is_path, known_tuners
+    from ffgym.baselines.registry import check_args, is_path, known_tuners, tuner_class
 
     settings = settings or {}
     out = []
@@ -220,6 +220,8 @@ def resolve_tuners(
                 f"tuner {c.tuner!r} is named {c.name!r}, the name of a registered tuner; "
                 f"give it another with NAME={c.tuner}"
             )
+        if c.tuner == "oracle" and c.tuner not in known:
+            tuner_class(c.tuner)  # the leaderboard's reference row: its own one-line refusal
         if c.tuner not in known and not is_path(c.tuner):
             raise ConfigError(
                 f"unknown tuner {c.tuner!r}; known: {', '.join(known)} "
