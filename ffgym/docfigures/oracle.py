@@ -56,19 +56,20 @@ def _x(r: float | None) -> str:
 
 
 def oracle_table_block(repo: Repo) -> str:
-    """Per paper task: the oracle's final error and each tuner's over it."""
+    """Per paper task: the oracle's final error at the suite's budget and each tuner's over it
+    (a paper method that ran more runs over the oracle with as many)."""
     from ffgym.benchmarks.analysis.tables import UNITS, objective_metric
 
     jobs, floor = _paper(repo)
     head = ["task", "oracle error", "seeds", *(f"`{t}` / oracle" for t in TUNERS)]
-    head += ["best paper method / oracle"]
+    head += ["best paper method / oracle (at its budget)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for task in PAPER_METHODS:
         keys = [k for k in floor.errors if k[2] == task and k[4] == "train"]
         if not keys:
             lines.append(f"| {task} | - | 0 | " + " | ".join("-" for _ in TUNERS) + " | - |")
             continue
-        key = max(keys, key=lambda k: k[3])
+        key = min(keys, key=lambda k: k[3])  # the suite's budget (a paper method's may be more)
         om = objective_metric(next(j.job.objective for j in jobs if j.job.task == task))
         err = floor.error(key)
         m, r = _best_paper(jobs, floor, task)
