@@ -91,14 +91,14 @@ def oracle_summary_block(repo: Repo) -> str:
     for t in TUNERS:
         rs = [r for task in tasks if (r := _ratio(jobs, floor, task, t)) is not None]
         if rs:
-            parts.append(f"`{t}` ends {value_range(rs, '{:.1f}')}x above it")
+            parts.append(f"`{t}` {value_range(rs, '{:.1f}')}x")
     best = [r for task in tasks if (r := _best_paper(jobs, floor, task)[1]) is not None]
     if best:
         parts.append(f"the best paper method {value_range(best, '{:.0f}')}x")
     seeds = sorted({len(v) for v in floor.errors.values()})
     n = "-".join(str(s) for s in (seeds[0], seeds[-1])) if len(seeds) > 1 else str(seeds[0])
     return (
-        f"On the {len(tasks)} paper tasks ({n} seeds, committed `leaderboard/results/paper-oracle`), "
-        + ", ".join(parts)
-        + " (final error over the oracle's on the seeds both ran: the same plants and noise)."
+        f"On the {len(tasks)} paper tasks ({n} seeds, committed "
+        "`leaderboard/results/paper-oracle*`), final error over the oracle's on the seeds both "
+        "ran (the same plants and noise): " + ", ".join(parts) + "."
     )
