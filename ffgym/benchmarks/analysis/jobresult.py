@@ -202,9 +202,8 @@ class PlantRecord:
 
     def changed_engine(self) -> list[str]:
         """``["engine X"]`` if the job ran on another physics engine than this process's."""
-        if self.engine is None or self.engine == engine_version():
-            return []
-        return [f"engine {self.engine}"]
+        moved = self.engine is not None and self.engine != engine_version()
+        return [f"engine {self.engine}"] if moved else []
 
 
 _TRIAL_HEAD = ("trial", "purpose", "task", "seed", "score", "clipped")
@@ -362,6 +361,8 @@ _JOB_KEYS = (
     "wall_s",
 )
 _RULES_KEYS = ("plant", "objective_source", "n_refused")
+_OPTIONAL_KEYS: tuple[str, ...] = ("train_runs", "traceback", "tasks_sha256", "stack")
+_OPTIONAL_KEYS += ("controllers_sha256", "isolation", "reference")
 
 
 @dataclass(frozen=True)
@@ -392,6 +393,7 @@ class JobResult:
     stack: Mapping[str, str] | None = None
     # how a private-salt job's tuner was held: sealed[+landlock], a weaker mode, in-process
     isolation: str | None = None
+    reference: bool = False  # the oracle (it saw the true link error): no tuner, never ranked
 
     @property
     def job_id(self) -> str:
@@ -442,12 +444,7 @@ class JobResult:
                 f"{what} is not a job result of schema {JOB_SCHEMA} (schema: {got!r})"
             )
         legacy = d["schema"] in LEGACY_JOB_SCHEMAS
-        d = _fields(
-            d,
-            what,
-            _JOB_KEYS + (() if legacy else _RULES_KEYS),
-            ("train_runs", "traceback", "tasks_sha256", "controllers_sha256", "stack", "isolation"),
-        )
+        d = _fields(d, what, _JOB_KEYS + (() if legacy else _RULES_KEYS), _OPTIONAL_KEYS)
         job = JobSpecRecord.from_json(d["job"], f"{what}: job")
         plant = d.get("plant")
         return cls(
@@ -473,8 +470,9 @@ class JobResult:
             traceback=d.get("traceback"),
             tasks_sha256=_digests(d.get("tasks_sha256"), what),
             controllers_sha256=_digests(d.get("controllers_sha256"), what, "controllers_sha256"),
-            stack=_stack(d.get("stack"), what),
+            stack=_digests(d.get("stack"), what, "stack"),
             isolation=d.get("isolation"),
+            reference=d.get("reference") is True,
         )
 
     def to_json(self) -> dict[str, Any]:
@@ -504,6 +502,7 @@ class JobResult:
             d["train_runs"] = self.train_runs
         if self.isolation is not None:
             d["isolation"] = self.isolation
+        d.update({"reference": True} if self.reference else {})
         d["wall_s"] = self.wall_s
         if self.stack is not None:
             d["stack"] = dict(self.stack)
@@ -525,22 +524,17 @@ class JobResult:
         return r
 
 
-def _stack(d: Any, what: str) -> dict[str, str] | None:
-    if d is None:
-        return None
-    if not isinstance(d, Mapping) or not all(isinstance(v, str) for v in d.values()):
-        raise ResultsError(f"{what}: stack is not an object of package -> version")
-    return {str(k): v for k, v in d.items()}
-
-
 def _digests(d: Any, what: str, key: str = "tasks_sha256") -> dict[str, str] | None:
+    """A name -> text object of the file (digests, the stack's versions), checked."""
     if d is None:
         return None
     if not isinstance(d, Mapping) or not all(
         isinstance(k, str) and isinstance(v, str) for k, v in d.items()
     ):
-        kind = "task" if key == "tasks_sha256" else "controller"
-        raise ResultsError(f"{what}: {key} is not an object of {kind} name -> digest")
+        kind = {"tasks_sha256": "task name -> digest", "stack": "package -> version"}
+        raise ResultsError(
+            f"{what}: {key} is not an object of {kind.get(key, 'controller name -> digest')}"
+        )
     return dict(d)
 
 

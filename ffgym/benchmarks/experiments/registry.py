@@ -103,6 +103,12 @@ EXPERIMENTS: dict[str, Experiment] = {
             ),
         ),
         Experiment(
+            "oracle",
+            f"{_PKG}.oracle:main",
+            "study",
+            "the leaderboard's reference row: ILC on the true link error (no user can run it)",
+        ),
+        Experiment(
             "ilc-model-error",
             f"{_PKG}.ilc_model_error:main",
             "study",
