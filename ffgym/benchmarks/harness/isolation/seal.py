@@ -179,7 +179,9 @@ def prefix(
         args += ["--ro-bind", src, dst]
     args += _masks(hide, binds)
     args += ["--size", str(int(scratch_mb) << 20), "--tmpfs", SCRATCH]
-    args += ["--symlink", SCRATCH, "/tmp", "--chdir", SCRATCH, "--remount-ro", "/"]
+    if not any(_under(dst, "/tmp") for _, dst in binds):  # a venv under /tmp is bound there
+        args += ["--symlink", SCRATCH, "/tmp"]  # else /tmp holds only those read-only binds
+    args += ["--chdir", SCRATCH, "--remount-ro", "/"]
     return args
 
 
