@@ -389,3 +389,32 @@ def test_the_installed_command_seals_a_tuner_outside_the_checkout(tmp_path: Path
     assert set(files) == {"random-search", "coordinate-search"}
     for name, j in files.items():
         assert j["status"] == "ok" and j["isolation"].startswith("sealed"), (name, j["error"])
+
+
+@pytest.mark.skipif(missing(), reason="sealing unavailable on this machine")
+def test_a_venv_under_tmp_is_sealed_too(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A clone and its venv under /tmp (a CI machine's clean clone): the interpreter's folder is
+    bound at its own path, so /tmp cannot become the scratch's symlink; the sealed process
+    starts and sees the bound folder, read-only, and nothing else of /tmp."""
+    from ffgym.benchmarks.harness.isolation import seal
+
+    venv = tmp_path / "venv"
+    venv.mkdir()
+    (venv / "marker").write_text("x")
+    (tmp_path / "other").write_text("secret")
+    real = seal._prefixes()
+    monkeypatch.setattr(seal, "_prefixes", lambda: [*real, str(venv)])
+    bwrap = seal.bwrap_path()
+    assert bwrap is not None
+    code = (
+        f"import os; print(open({str(venv / 'marker')!r}).read(), "
+        f"os.path.exists({str(tmp_path / 'other')!r}))"
+    )
+    p = subprocess.run(
+        [*seal.prefix(bwrap, [], 16), sys.executable, "-c", code],
+        capture_output=True,
+        text=True,
+        timeout=60,
+    )
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.split() == ["x", "False"]
