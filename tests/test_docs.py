@@ -11,7 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
-from tolerance import close
+from tolerance import CALIBRATION_REL, close
 
 from ffgym import docfigures
 
@@ -322,7 +322,8 @@ def test_committed_results_robots_calibration(monkeypatch: pytest.MonkeyPatch) -
     c = _committed("robots-calibration.json")
     task = c["robots"]["ffr14"][0]["task"]
     monkeypatch.setattr(info, "CALIBRATION_TASKS", (task,))
-    assert info.calibration("ffr14", c["scenario"], c["seeds"]) == close(c["robots"]["ffr14"][:1])
+    fresh = info.calibration("ffr14", c["scenario"], c["seeds"])
+    assert fresh == close(c["robots"]["ffr14"][:1], CALIBRATION_REL)
 
 
 def test_committed_results_ilc_model_error() -> None:

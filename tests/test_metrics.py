@@ -409,12 +409,14 @@ def test_axis_tuning_maps_axes_and_scales_them() -> None:
     bw, kp = axis_tuning(cfg, _drives(6))  # type: ignore[arg-type]
     assert list(bw) == [10.0, 10.0, 10.0, 12.0, 12.0, 12.0] and list(kp) == list(cfg.kp)
     # a 4-axis robot whose third axis is a hand axis, loops tuned to 0.5 / 0.8 on two axes
-    bw, kp = axis_tuning(cfg, _drives(4, (0, 1, 3, 9), (1.0, 0.5, 0.8, 1.0)))  # type: ignore[arg-type]
+    bw, kp = axis_tuning(cfg, _drives(4, (0, 1, 3, 5), (1.0, 0.5, 0.8, 1.0)))  # type: ignore[arg-type]
     np.testing.assert_allclose(bw, [10.0, 5.0, 9.6, 12.0], rtol=1e-12)
     np.testing.assert_allclose(kp, [15.0, 7.5, 14.4, 18.0], rtol=1e-12)
-    # axes beyond the tuples take the last entry
-    bw, _ = axis_tuning(cfg, _drives(8))  # type: ignore[arg-type]
-    assert list(bw[6:]) == [12.0, 12.0]
+    # an axis the tables lack is an error naming it, never the last entry reused
+    from ffgym.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="axis 7 of this 8-axis robot needs entry 7"):
+        axis_tuning(cfg, _drives(8))  # type: ignore[arg-type]
 
 
 def test_lowpass_and_interpolation_known_answers() -> None:

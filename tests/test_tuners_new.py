@@ -209,11 +209,12 @@ def test_zero_shot_model_records_todays_plant(monkeypatch: pytest.MonkeyPatch) -
     or missing stamp warns and is noted in every trial's info."""
     from ffgym.baselines.ilc.zero_shot import ZeroShot
     from ffgym.baselines.ilc.zero_shot_model import MLP
-    from ffgym.envs.common import StalePlantWarning, plant_version
+    from ffgym.envs.common import StalePlantWarning, plant_mismatch
     from ffgym.trials import Seeds, TrialRunner
 
     meta = MLP.load().meta
-    assert meta["plant_version"] == plant_version(meta["scenario"], meta["robot"])
+    # today's plant (a model from before the engine was recorded: by its definition hash)
+    assert plant_mismatch(meta["plant_version"], meta["scenario"], meta["robot"], "x") is None
     cell = RobotCell.make("circle-v30-0.6", interface="velocity")
     ctx = TrialRunner(
         cell_for=lambda t: cell, task=cell.task.name, budget=1, objective="rmse", seeds=Seeds(0)
