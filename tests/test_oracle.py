@@ -11,7 +11,7 @@ import pytest
 from ffgym.baselines.registry import TUNERS, known_tuners, tuner_class
 from ffgym.benchmarks import harness
 from ffgym.benchmarks.analysis import ranking, reference
-from ffgym.benchmarks.analysis.jobresult import as_results
+from ffgym.benchmarks.analysis.jobresult import JobResult
 from ffgym.benchmarks.analysis.report import write_report
 from ffgym.benchmarks.experiments.oracle import NOT_A_TUNER, Oracle, oracle_jobs
 from ffgym.errors import ConfigError
@@ -35,7 +35,10 @@ def jobs() -> dict[str, dict[str, Any]]:
         harness.get_suite("paper"), tuners=["flex-ilc"], seeds=1, budget=BUDGET, tasks=["linear"]
     )[0]
     assert (spec.seed, spec.budget, spec.task) == (flex.seed, flex.budget, flex.task)
-    return {"oracle": harness.run_job(spec, reference=Oracle), "flex-ilc": harness.run_job(flex)}
+    return {
+        "oracle": harness.run_job(spec, reference=Oracle).to_json(),
+        "flex-ilc": harness.run_job(flex).to_json(),
+    }
 
 
 def test_oracle_at_or_below_flex_ilc(jobs: dict[str, dict[str, Any]]) -> None:
@@ -52,13 +55,13 @@ def test_oracle_at_or_below_flex_ilc(jobs: dict[str, dict[str, Any]]) -> None:
 def test_oracle_refuses_to_run_as_a_tuner() -> None:
     """Given to a job by its class path, nobody hands it the truth: the job fails, one line."""
     spec = oracle_jobs("paper", ["linear"], 1, 1)[0]
-    out = harness.run_job(spec)  # no reference: the harness treats it as any tuner
+    out = harness.run_job(spec).to_json()  # no reference: the harness treats it as any tuner
     assert out["status"] == "error" and NOT_A_TUNER in out["error"]
     assert "reference" not in out
 
 
 def test_report_shows_the_oracle_unranked(jobs: dict[str, dict[str, Any]], tmp_path: Path) -> None:
-    results = as_results(list(jobs.values()))
+    results = [JobResult.from_json(j) for j in jobs.values()]
     rk = ranking.build(results)
     assert rk.matrix is not None
     assert [r.tuner for r in rk.matrix.rows] == ["flex-ilc"]  # the oracle is no row
