@@ -107,6 +107,17 @@ EXPERIMENTS: dict[str, Experiment] = {
             f"{_PKG}.oracle:main",
             "study",
             "the leaderboard's reference row: ILC on the true link error (no user can run it)",
+            quick=(
+                "--out",
+                "{tmp}/oracle",
+                "--tasks",
+                "linear",
+                "--seeds",
+                "1",
+                "--budget",
+                "2",
+                "--quiet",
+            ),  # fmt: skip
         ),
         Experiment(
             "ilc-model-error",
