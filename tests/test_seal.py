@@ -171,6 +171,7 @@ def sealed(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
         "after": after,
         "reached": reached,
         "rss_kb": int(r.stderr.rsplit("PEAK_RSS_KB", 1)[1].split()[0]),
+        "warm_rss_kb": int(warm.stderr.rsplit("PEAK_RSS_KB", 1)[1].split()[0]),
     }
 
 
@@ -232,7 +233,10 @@ def test_huge_and_announced_replies_are_refused_unread(sealed: dict[str, Any]) -
             f"the tuner process sent a malformed reply to setup(): a message of {n} bytes, "
             f"more than the {256 << 20} allowed"
         ), files[name]["error"]
-    assert sealed["rss_kb"] < 1 << 20  # the harness's peak: under 1 GB
+    # the harness's peak with the 1 GiB reply and the 2^31 announcement, against the same
+    # harness's peak on the honest warm-up sweep: what a tuner sends adds no more than 256 MiB
+    # (the harness itself, plants and all, is about 1 GB: docs/benchmark-rules.md)
+    assert sealed["rss_kb"] < sealed["warm_rss_kb"] + (256 << 10), sealed
 
 
 def test_counts_and_lines_of_a_tuner_are_checked(sealed: dict[str, Any]) -> None:

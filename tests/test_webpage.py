@@ -201,8 +201,10 @@ def test_page_opens_on_the_paper_matrix(page: Path, tmp_path: Path) -> None:
     assert xg[1][3][0] == "-"  # xgboost-ilc did not run lange-path2
     assert "[n/a]" in xg[1][2][0]  # one seed: no CI
     # ordered by mean rank
-    ranks = [float(r[1][1][1]["data-v"]) for r in rows if r[1][1][1].get("data-v") != "nan"]
-    assert ranks == sorted(ranks)
+    # grouped by the columns their mean rank is over (most first), by mean rank within a group
+    ranked = [r[1][1] for r in rows if r[1][1][1].get("data-v") != "nan"]
+    keys = [(-int(c[0].rsplit("(", 1)[1].rstrip(")")), float(c[1]["data-v"])) for c in ranked]
+    assert keys == sorted(keys)
 
 
 def test_ranking_tables_sorted_with_errors_and_units(page: Path, tmp_path: Path) -> None:
